@@ -1,0 +1,52 @@
+# The front door. `make help` lists the targets.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: help venv test unit lint types bench lock clean
+
+help: ## List the targets
+	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
+		awk 'BEGIN {FS = ":.*?## "}; {printf "  \033[36m%-10s\033[0m %s\n", $$1, $$2}'
+
+# The virtual environment is rebuilt whenever the lock or the project metadata is newer than it.
+$(STAMP): requirements.lock pyproject.toml
+	@echo "bootstrapping $(VENV) from requirements.lock"
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -c 'import sys; assert sys.version_info[:2] == (3, 11), "Python 3.11 is required"'
+	$(BIN)/pip install --quiet -r requirements.lock
+	$(BIN)/pip install --quiet --no-deps --no-build-isolation -e .
+	@touch $(STAMP)
+
+venv: $(STAMP) ## Create or refresh .venv (also done by every target that needs it)
+
+test: $(STAMP) lint types unit ## Lint, type-check and run the whole test suite
+
+unit: $(STAMP) ## Run the test suite only
+	$(BIN)/pytest
+
+lint: $(STAMP) ## ruff
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+types: $(STAMP) ## mypy (strict)
+	$(BIN)/mypy
+
+bench: $(STAMP) ## Benchmarks: prints a table and writes recordings/bench/*.json
+	$(BIN)/python -m bench
+
+lock: ## Re-resolve requirements.lock from pyproject.toml (needs the package index)
+	rm -rf /tmp/pbd-lock && $(PYTHON) -m venv /tmp/pbd-lock
+	/tmp/pbd-lock/bin/pip install --quiet -e '.[dev]'
+	( echo '# Full transitive lock of runtime and development dependencies (Python 3.11, Linux x86_64).'; \
+	  echo '# Regenerate with `make lock` after changing pyproject.toml.'; \
+	  /tmp/pbd-lock/bin/pip freeze --exclude-editable; \
+	  echo '# build tools for the editable install of the project itself'; \
+	  echo 'setuptools==80.9.0'; echo 'wheel==0.45.1' ) > requirements.lock
+
+clean: ## Remove .venv and caches
+	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache

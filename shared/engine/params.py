@@ -1,0 +1,72 @@
+"""Engine parameters, with the defaults docs/algorithm.md justifies by measurement."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+from typing import Literal
+
+from .errors import InvalidParameters
+
+#: Force/torque laws (III-B). ``paper``: |e|²·e as printed (a quartic potential);
+#: ``linear``: e (a quadratic potential, a spring).
+ForceLaw = Literal["paper", "linear"]
+FORCE_LAWS: tuple[ForceLaw, ...] = ("paper", "linear")
+
+
+@dataclass(frozen=True)
+class EngineParams:
+    """Stiffness, damping, integration and stopping parameters of the particle simulation.
+
+    All particles have unit mass and unit rotational inertia, so a gain is also the squared
+    angular frequency [1/s²] of a particle on a single link. Time is simulation time [s]; it has
+    nothing to do with the demonstration's timing.
+
+    Attributes:
+        law: the force/torque law of every link (III-B).
+        k_shape: gain of the successor (shape) links, forces [N/m] (paper: ∇ϕ_s).
+        k_shape_rot: gain of the successor links, torques [N·m/rad].
+        k_ref: gain of the reference links before the weight ψ (paper: ∇ϕ_r).
+        k_ref_rot: gain of the reference links for torques, before ψ.
+        k_collision: gain of the obstacle force, F_c = k·(p_i − p_o)/|p_i − p_o|² [N·m].
+        damping: viscous drag s_VD [N·s/m] on both velocities (III-B).
+        dt: integration step [s] of the RK4 scheme (III-D).
+        d_max: link range [m] (III-C); None means 2·s_max, the largest bounding-sphere diameter.
+        start_link: link the robot start pose, as a reference, to the first samples.
+        eps: stop when the kinetic energy E [J] falls below this (III-D) …
+        residual_tol: … and the largest net force/torque is below this [N, N·m].
+        max_steps: step budget of one adaptation.
+        min_sample_distance: neighbouring samples closer than this [m] (and not rotated, and with
+            equal gripper and extra fields) are removed before linking (IV-A).
+    """
+
+    law: ForceLaw = "linear"
+    k_shape: float = 1.0
+    k_shape_rot: float = 1.0
+    k_ref: float = 1.0
+    k_ref_rot: float = 1.0
+    k_collision: float = 0.02
+    damping: float = 0.2
+    dt: float = 0.25
+    d_max: float | None = None
+    start_link: bool = True
+    eps: float = 1e-12
+    residual_tol: float = 1e-7
+    max_steps: int = 100_000
+    min_sample_distance: float = 1e-9
+
+    def __post_init__(self) -> None:
+        if self.law not in FORCE_LAWS:
+            raise InvalidParameters(f"law must be one of {', '.join(FORCE_LAWS)}, got {self.law!r}")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in ("law", "start_link") or value is None:
+                continue
+            if not isinstance(value, int | float) or not math.isfinite(value):
+                raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")
+            if value < 0 or (value == 0 and f.name in ("dt", "d_max", "max_steps")):
+                raise InvalidParameters(f"{f.name} must be positive, got {value!r}")
+
+    def with_(self, **changes: object) -> EngineParams:
+        """A copy with some parameters changed (validated again)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
