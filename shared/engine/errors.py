@@ -1,4 +1,4 @@
-"""One exception hierarchy for the engine: every message names what is wrong and what would be valid."""
+"""The engine's exceptions: every message names what is wrong and what would be valid."""
 
 from __future__ import annotations
 

@@ -31,7 +31,9 @@ def check_pose(pose: Any, what: str, error: type[Exception] = InvalidDemonstrati
     """
     arr = np.array(pose, dtype=np.float64)
     if arr.shape[-1:] != (7,):
-        raise error(f"{what}: a pose has 7 numbers [x, y, z, qx, qy, qz, qw], got shape {arr.shape}")
+        raise error(
+            f"{what}: a pose has 7 numbers [x, y, z, qx, qy, qz, qw], got shape {arr.shape}"
+        )
     if not np.all(np.isfinite(arr)):
         raise error(f"{what}: pose contains NaN or infinite numbers")
     norm = np.linalg.norm(arr[..., 3:], axis=-1)
@@ -60,7 +62,9 @@ class Reference:
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not self.id:
             raise InvalidScene(f"reference id must be a non-empty string, got {self.id!r}")
-        object.__setattr__(self, "pose", check_pose(self.pose, f"reference {self.id!r}", InvalidScene))
+        object.__setattr__(
+            self, "pose", check_pose(self.pose, f"reference {self.id!r}", InvalidScene)
+        )
         radius = float(self.radius)
         if not np.isfinite(radius) or radius < 0.0:
             raise InvalidScene(f"reference {self.id!r}: radius must be ≥ 0 m, got {self.radius!r}")
@@ -94,17 +98,22 @@ class Demonstration:
             raise InvalidDemonstration(f"demonstration {self.name!r}: poses must be (n, 7)")
         n = poses.shape[0]
         if n < 2:
-            raise InvalidDemonstration(f"demonstration {self.name!r}: needs at least 2 samples, has {n}")
+            raise InvalidDemonstration(
+                f"demonstration {self.name!r}: needs at least 2 samples, has {n}"
+            )
         if times.shape != (n,):
             raise InvalidDemonstration(
                 f"demonstration {self.name!r}: {times.size} times for {n} samples"
             )
         if not np.all(np.isfinite(times)):
-            raise InvalidDemonstration(f"demonstration {self.name!r}: times contain NaN or infinity")
+            raise InvalidDemonstration(
+                f"demonstration {self.name!r}: times contain NaN or infinity"
+            )
         if np.any(np.diff(times) < 0.0):
             first = int(np.flatnonzero(np.diff(times) < 0.0)[0]) + 1
             raise InvalidDemonstration(
-                f"demonstration {self.name!r}: sample {first} goes back in time (t must not decrease)"
+                f"demonstration {self.name!r}: sample {first} goes back in time "
+                "(t must not decrease)"
             )
         ids = [r.id for r in self.references]
         if len(set(ids)) != len(ids):
@@ -117,7 +126,9 @@ class Demonstration:
                     f"demonstration {self.name!r}: {gripper.size} gripper values for {n} samples"
                 )
             if np.any(np.isinf(gripper)):
-                raise InvalidDemonstration(f"demonstration {self.name!r}: gripper value is infinite")
+                raise InvalidDemonstration(
+                    f"demonstration {self.name!r}: gripper value is infinite"
+                )
         extras = tuple(self.extras) if self.extras else tuple({} for _ in range(n))
         if len(extras) != n:
             raise InvalidDemonstration(

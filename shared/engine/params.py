@@ -12,6 +12,10 @@ from .errors import InvalidParameters
 #: ``linear``: e (a quadratic potential, a spring).
 ForceLaw = Literal["paper", "linear"]
 FORCE_LAWS: tuple[ForceLaw, ...] = ("paper", "linear")
+#: Obstacle force laws. ``paper``: k/d as printed, cut at 2R; ``shifted``: k·(1/d − 1/(2R)),
+#: continuous at the cut.
+CollisionLaw = Literal["paper", "shifted"]
+COLLISION_LAWS: tuple[CollisionLaw, ...] = ("paper", "shifted")
 
 
 @dataclass(frozen=True)
@@ -29,12 +33,15 @@ class EngineParams:
         k_ref: gain of the reference links before the weight ψ (paper: ∇ϕ_r).
         k_ref_rot: gain of the reference links for torques, before ψ.
         k_collision: gain of the obstacle force, F_c = k·(p_i − p_o)/|p_i − p_o|² [N·m].
-        damping: viscous drag s_VD [N·s/m] on both velocities (III-B).
-        dt: integration step [s] of the RK4 scheme (III-D).
+        collision_law: the obstacle force as printed or shifted to vanish at the link's end.
+        damping: viscous drag s_VD [N·s/m] on both velocities (III-B); None: critical damping of
+            the chain's slowest mode (:mod:`shared.engine.stiffness`).
+        dt: integration step [s] of the RK4 scheme (III-D); None: half of RK4's stability limit
+            for the stiffest mode.
         d_max: link range [m] (III-C); None means 2·s_max, the largest bounding-sphere diameter.
         start_link: link the robot start pose, as a reference, to the first samples.
         eps: stop when the kinetic energy E [J] falls below this (III-D) …
-        residual_tol: … and the largest net force/torque is below this [N, N·m].
+        tol: … and the distance to equilibrium, estimated as ‖F‖/λ_min, is below this [m, rad].
         max_steps: step budget of one adaptation.
         min_sample_distance: neighbouring samples closer than this [m] (and not rotated, and with
             equal gripper and extra fields) are removed before linking (IV-A).
@@ -46,21 +53,27 @@ class EngineParams:
     k_ref: float = 1.0
     k_ref_rot: float = 1.0
     k_collision: float = 0.02
-    damping: float = 0.2
-    dt: float = 0.25
+    collision_law: CollisionLaw = "shifted"
+    damping: float | None = None
+    dt: float | None = None
     d_max: float | None = None
     start_link: bool = True
-    eps: float = 1e-12
-    residual_tol: float = 1e-7
+    eps: float = 1e-10
+    tol: float = 1e-5
     max_steps: int = 100_000
     min_sample_distance: float = 1e-9
 
     def __post_init__(self) -> None:
         if self.law not in FORCE_LAWS:
             raise InvalidParameters(f"law must be one of {', '.join(FORCE_LAWS)}, got {self.law!r}")
+        if self.collision_law not in COLLISION_LAWS:
+            raise InvalidParameters(
+                f"collision_law must be one of {', '.join(COLLISION_LAWS)}, "
+                f"got {self.collision_law!r}"
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("law", "start_link") or value is None:
+            if f.name in ("law", "collision_law", "start_link") or value is None:
                 continue
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")

@@ -1,7 +1,7 @@
 """Vectorised rigid-body maths on unit quaternions and poses.
 
 Conventions, fixed once for the whole project:
-- quaternions are ``[qx, qy, qz, qw]`` (xyzw, as Pinocchio's ``SE3ToXYZQUAT``, Rerun, ROS and scipy);
+- quaternions are ``[qx, qy, qz, qw]`` (xyzw, as Pinocchio's ``SE3ToXYZQUAT``, Rerun, ROS, scipy);
 - a pose is ``[x, y, z, qx, qy, qz, qw]``: position [m] and orientation of a frame in the world
   (= robot base) frame;
 - rotation vectors are axis·angle [rad], expressed in the world frame;
@@ -40,20 +40,30 @@ def quat_mul(a: Array, b: Array) -> Array:
 
 def quat_conj(q: Array) -> Array:
     """Conjugate, the inverse of a unit quaternion."""
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+    result: Array = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    return result
+
+
+def cross(a: Array, b: Array) -> Array:
+    """Cross product over the last axis (``np.cross`` costs several times more on small arrays)."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx), axis=-1)
 
 
 def quat_rotate(q: Array, v: Array) -> Array:
     """Rotate vectors ``v`` (…, 3) by unit quaternions ``q`` (…, 4)."""
     u = q[..., :3]
     w = q[..., 3:4]
-    t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    t = 2.0 * cross(u, v)
+    result: Array = v + w * t + cross(u, t)
+    return result
 
 
 def quat_normalize(q: Array) -> Array:
     """Scale quaternions to unit length."""
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    result: Array = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return result
 
 
 def quat_log(q: Array) -> Array:
@@ -86,9 +96,13 @@ def quat_exp(r: Array) -> Array:
 
 
 def quat_angle(a: Array, b: Array) -> Array:
-    """Rotation angle [rad] between orientations ``a`` and ``b`` (shortest arc)."""
-    dot = np.abs(np.sum(a * b, axis=-1))
-    result: Array = 2.0 * np.arccos(np.clip(dot, 0.0, 1.0))
+    """Rotation angle [rad] between orientations ``a`` and ``b`` (shortest arc, in [0, π]).
+
+    Computed as ``2·atan2(|v|, |w|)`` of ``a⁻¹ ⊗ b``, which stays accurate for tiny angles where
+    ``2·arccos(a·b)`` loses half its digits.
+    """
+    d = quat_mul(quat_conj(a), b)
+    result: Array = 2.0 * np.arctan2(np.linalg.norm(d[..., :3], axis=-1), np.abs(d[..., 3]))
     return result
 
 

@@ -1,0 +1,210 @@
+"""``pbd adapt DEMO --scene SCENE``: adapt a demonstration to a new scene.
+
+The result is a ``pbd.demonstration/1`` document with ``stats`` (docs/formats.md), written to
+``-o OUT`` or stdout; it can be adapted again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from shared.engine.errors import (
+    EngineError,
+    InvalidDemonstration,
+    InvalidParameters,
+    InvalidScene,
+    UnknownReference,
+)
+from shared.engine.model import AdaptationResult, Demonstration, Scene
+from shared.engine.params import FORCE_LAWS, EngineParams
+from shared.formats import (
+    FormatError,
+    dumps_result,
+    read_csv_demonstration,
+    read_demonstration,
+    read_scene,
+)
+from shared.formats.json_io import write_text
+
+from .console import UsageError, warn
+from .registry import Command
+
+_DEFAULTS = EngineParams()
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = _number(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _non_negative_float(text: str) -> float:
+    value = _number(text)
+    if value < 0.0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``pbd adapt``."""
+    parser.add_argument(
+        "demo",
+        metavar="DEMO",
+        help="the demonstration: a pbd.demonstration/1 .json file (an adapted result will do), "
+        "or a trajectory .csv with --references",
+    )
+    parser.add_argument(
+        "--scene", required=True, metavar="SCENE", help="the new situation: a pbd.scene/1 file"
+    )
+    parser.add_argument(
+        "--references",
+        metavar="FILE",
+        help='with a .csv DEMO: the references seen while recording, {"references": [...]}',
+    )
+    parser.add_argument(
+        "-o", "--output", metavar="OUT", help="write the result to OUT (default: stdout)"
+    )
+    parser.add_argument(
+        "--dmax",
+        type=_positive_float,
+        metavar="M",
+        help="link range d_max [m] (default: twice the largest reference radius)",
+    )
+    parser.add_argument(
+        "--law",
+        choices=FORCE_LAWS,
+        help=f"force and torque law of the links (default: {_DEFAULTS.law})",
+    )
+    parser.add_argument(
+        "--max-steps",
+        type=_positive_int,
+        metavar="N",
+        help=f"step budget of the simulation (default: {_DEFAULTS.max_steps})",
+    )
+    parser.add_argument(
+        "--eps",
+        type=_non_negative_float,
+        metavar="E",
+        help=f"stop when the kinetic energy is below E [J] (default: {_DEFAULTS.eps:g})",
+    )
+
+
+def _params(args: argparse.Namespace) -> EngineParams:
+    options = {"d_max": args.dmax, "law": args.law, "max_steps": args.max_steps, "eps": args.eps}
+    try:
+        return EngineParams(**{k: v for k, v in options.items() if v is not None})
+    except InvalidParameters as exc:
+        raise UsageError(f"parameters: {exc}") from exc
+
+
+def _load_demonstration(args: argparse.Namespace) -> Demonstration:
+    if Path(args.demo).suffix.lower() == ".csv":
+        if args.references is None:
+            raise UsageError(
+                f"{args.demo}: --references: a .csv demonstration needs a references file"
+            )
+        return read_csv_demonstration(args.demo, args.references)
+    if args.references is not None:
+        raise UsageError(f"--references: only used with a .csv demonstration, not {args.demo}")
+    return read_demonstration(args.demo)
+
+
+def missing_references(demo: Demonstration, scene: Scene, scene_source: str) -> list[str]:
+    """The demonstration's references that ``scene`` leaves out (they keep their poses).
+
+    A scene reference the demonstration does not know is an error, raised here with its place
+    in the scene file rather than later by the engine without one.
+    """
+    known = [r.id for r in demo.references]
+    for index, ref_id in enumerate(scene.references):
+        if ref_id not in known:
+            raise FormatError(
+                scene_source, f"references[{index}].id", str(UnknownReference(ref_id, known))
+            )
+    return [ref_id for ref_id in known if ref_id not in scene.references]
+
+
+def _check_output(output: str) -> None:
+    # Fail before a long adaptation, not after it.
+    parent = Path(output).parent
+    if not parent.is_dir():
+        raise FormatError(output, "file", f"cannot write: no directory {str(parent)!r}")
+
+
+def _adapt(args: argparse.Namespace, demo: Demonstration, scene: Scene) -> AdaptationResult:
+    # Imported here so that the other commands and --help work while the engine is unavailable.
+    from shared.engine.adapt import adapt
+
+    try:
+        return adapt(demo, scene, _params(args))
+    except UnknownReference as exc:
+        index = list(scene.references).index(exc.ref_id) if exc.ref_id in scene.references else None
+        field = "references" if index is None else f"references[{index}].id"
+        raise FormatError(args.scene, field, str(exc)) from exc
+    except InvalidScene as exc:
+        raise FormatError(args.scene, None, str(exc)) from exc
+    except InvalidDemonstration as exc:
+        raise FormatError(args.demo, None, str(exc)) from exc
+    except InvalidParameters as exc:
+        raise UsageError(f"parameters: {exc}") from exc
+    except EngineError as exc:
+        raise UsageError(str(exc)) from exc
+
+
+def run(args: argparse.Namespace) -> int:
+    """Read, check, adapt, write; warnings for what the user may not expect."""
+    demo = _load_demonstration(args)
+    scene = read_scene(args.scene)
+    missing = missing_references(demo, scene, args.scene)
+    _params(args)  # report a bad option before any warning about the files
+    to_stdout = args.output is None or args.output == "-"
+    if not to_stdout:
+        _check_output(args.output)
+    for ref_id in missing:
+        warn(f"{args.scene}: references: no {ref_id!r}; it keeps its demonstrated pose")
+    result = _adapt(args, demo, scene)
+    stats = result.stats
+    if not stats.converged:
+        warn(
+            f"not converged after {stats.iterations} steps (energy {stats.energy:.3g} J, "
+            f"residual {stats.residual:.3g}); the result is written anyway, try --max-steps"
+        )
+    text = dumps_result(result)
+    if to_stdout:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_text(args.output, text)
+    return 0
+
+
+COMMAND = Command(
+    name="adapt",
+    help="adapt a demonstration to a new scene",
+    configure=configure,
+    run=run,
+)

@@ -1,0 +1,74 @@
+"""``pbd``, the command-line tool: ``pbd <command> …`` (``pbd --help`` lists the commands).
+
+Exit status: 0 on success, 2 on bad input of any kind (a file, a field, an option), reported as
+exactly one line ``pbd: error: <file>: <field>: <what>`` on stderr; warnings are one line each,
+``pbd: warning: …``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from shared.engine.errors import EngineError
+from shared.formats import FormatError
+
+from .console import UsageError, error
+from .registry import Command, load_commands
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argparse parser that raises instead of printing its usage and exiting.
+
+    argparse would print a usage block plus a message; ``pbd`` promises one line.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{message.removeprefix('argument ')} (see '{self.prog} --help')")
+
+
+def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
+    """The ``pbd`` parser with one subparser per command."""
+    parser = _Parser(
+        prog="pbd",
+        description="One-shot robot programming by demonstration with oriented particles.",
+    )
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for command in commands:
+        command_parser = sub.add_parser(command.name, help=command.help, description=command.help)
+        command.configure(command_parser)
+        command_parser.set_defaults(run=command.run)
+    return parser
+
+
+def _silence_stdout() -> None:
+    # The reader of our stdout went away (``pbd adapt … | head``): nothing more can be said to
+    # it, and Python's flush at exit must not complain either.
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``pbd`` with ``argv`` (default: the process's arguments) and return the exit status."""
+    commands = load_commands()
+    parser = build_parser(commands)
+    try:
+        args = parser.parse_args(argv)
+        if args.command is None:
+            names = ", ".join(c.name for c in commands)
+            raise UsageError(f"a command is required ({names}); see 'pbd --help'")
+        status: int = args.run(args)
+        return status
+    except SystemExit as exc:  # --help
+        return exc.code if isinstance(exc.code, int) else 0
+    except (FormatError, UsageError, EngineError) as exc:
+        error(str(exc))
+        return 2
+    except BrokenPipeError:
+        _silence_stdout()
+        return 1
+    except KeyboardInterrupt:
+        return 130

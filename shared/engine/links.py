@@ -1,0 +1,155 @@
+"""Particle links (III-C): which particles pull on which, with what weight and offset.
+
+Links are fixed by the demonstration: successor links along the chain, reference links to every
+reference within d_max of a sample, and the robot start pose linked to the first samples. Obstacle
+links are dynamic (made and dropped by distance during the simulation); this module only decides
+which (sample, reference) pairs may ever become one.
+
+Every link stores the demonstrated relative pose ``(t_j^D)⁻¹ t_i^D`` once, so that the re-projection
+``t_i^j = t_j · (t_j^D)⁻¹ t_i^D`` (III-B) costs one pose composition per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import InvalidParameters
+from .model import Demonstration
+from .pose import relative_pose
+
+Array = NDArray[np.float64]
+
+#: Slot id of the robot start pose among the reference slots.
+START_SLOT_ID = "__robot_start__"
+
+
+#: Kinds of link.
+SUCCESSOR, REFERENCE = 0, 1
+
+
+@dataclass(frozen=True)
+class Links:
+    """The static link structure of one demonstration, every link in one list.
+
+    A link pulls its *receiver* sample i towards the re-projection ``source · offset`` of the
+    demonstrated relation, with ``offset = (t_source^D)⁻¹ t_i^D``. A source index ``< n`` is a
+    trajectory particle; ``n + k`` is reference slot ``k``. Reference slots are the
+    demonstration's references in order, then (if linked) the robot start pose.
+
+    Attributes:
+        n: number of trajectory particles.
+        d_max: link range [m] actually used.
+        slot_ids: id of each reference slot.
+        slot_poses_demo: (m, 7) demonstrated pose of each slot.
+        receiver: (L,) sample pulled by each link.
+        source: (L,) particle (< n) or reference slot (n + k) it is pulled towards.
+        offset: (L, 7) demonstrated pose of the receiver in the source's frame.
+        kind: (L,) :data:`SUCCESSOR` or :data:`REFERENCE`.
+        psi: (L,) weight ψ of a reference link (III-B), 1 for successor links.
+        obstacle_candidate: (n, m_refs) True where the demonstration reference may act on the
+            sample as an obstacle: it is not linked to it, and the demonstration did not already
+            pass within the obstacle distance of it.
+    """
+
+    n: int
+    d_max: float
+    slot_ids: tuple[str, ...]
+    slot_poses_demo: Array
+    receiver: NDArray[np.intp]
+    source: NDArray[np.intp]
+    offset: Array
+    kind: NDArray[np.intp]
+    psi: Array
+    obstacle_candidate: NDArray[np.bool_]
+
+    @property
+    def start_slot(self) -> int | None:
+        """Slot index of the robot start pose, or None when it is not linked."""
+        return self.slot_ids.index(START_SLOT_ID) if START_SLOT_ID in self.slot_ids else None
+
+    def reference_links(self, slot: int) -> tuple[NDArray[np.intp], Array]:
+        """Samples linked to reference slot ``slot``, and their weights ψ."""
+        mask = self.source == self.n + slot
+        return self.receiver[mask], self.psi[mask]
+
+
+def default_d_max(demo: Demonstration) -> float:
+    """d_max = 2·s_max, s_max the largest bounding-sphere *diameter* of the references (III-C)."""
+    radii = [r.radius for r in demo.references]
+    return 2.0 * (2.0 * max(radii)) if radii else 0.0
+
+
+def psi(distance: Array, d_max: float) -> Array:
+    """Weight ψ = (d_max − |p_i^D − p_j^D|)/d_max of a link at demonstrated distance [m] (III-B)."""
+    result: Array = (d_max - distance) / d_max
+    return result
+
+
+def build_links(demo: Demonstration, d_max: float | None, start_link: bool) -> Links:
+    """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`)."""
+    d = default_d_max(demo) if d_max is None else float(d_max)
+    if not d > 0.0:
+        raise InvalidParameters(
+            "d_max is 0: give the references a bounding radius > 0 or set d_max explicitly"
+        )
+    poses = demo.poses
+    slot_ids = [r.id for r in demo.references]
+    slot_poses = [r.pose for r in demo.references]
+
+    samples, slots, weights = [], [], []
+    dist_to_refs = np.zeros((demo.n, len(demo.references)))
+    for k, ref in enumerate(demo.references):
+        dist = np.linalg.norm(poses[:, :3] - ref.pose[:3], axis=1)
+        dist_to_refs[:, k] = dist
+        linked = np.flatnonzero(dist < d)
+        samples.append(linked)
+        slots.append(np.full(linked.size, k))
+        weights.append(psi(dist[linked], d))
+
+    if start_link:
+        # The start pose is linked to the *leading* run of samples within d_max: a task that
+        # returns to where it started must not be tied to the robot's new start at its end.
+        dist = np.linalg.norm(poses[:, :3] - poses[0, :3], axis=1)
+        outside = np.flatnonzero(dist >= d)
+        run = np.arange(outside[0] if outside.size else demo.n)
+        samples.append(run)
+        slots.append(np.full(run.size, len(slot_ids)))
+        weights.append(psi(dist[run], d))
+        slot_ids.append(START_SLOT_ID)
+        slot_poses.append(poses[0])
+
+    m = len(demo.references)
+    n = demo.n
+    ref_sample = np.concatenate(samples).astype(np.intp) if samples else np.zeros(0, np.intp)
+    ref_slot = np.concatenate(slots).astype(np.intp) if slots else np.zeros(0, np.intp)
+    ref_weight = np.concatenate(weights) if weights else np.zeros(0)
+    slot_array = np.array(slot_poses, dtype=np.float64).reshape(-1, 7)
+
+    linked = np.zeros((n, m), dtype=bool)
+    in_refs = ref_slot < m
+    linked[ref_sample[in_refs], ref_slot[in_refs]] = True
+    radii = np.array([r.radius for r in demo.references], dtype=np.float64)
+    near_in_demo = dist_to_refs < 2.0 * radii
+
+    # Successor links both ways (symmetric, III-C): i ← i+1, then i+1 ← i, then the references.
+    chain = np.arange(n - 1, dtype=np.intp)
+    receiver = np.concatenate((chain, chain + 1, ref_sample))
+    source = np.concatenate((chain + 1, chain, n + ref_slot))
+    source_poses = np.concatenate((poses, slot_array))[source]
+    return Links(
+        n=n,
+        d_max=d,
+        slot_ids=tuple(slot_ids),
+        slot_poses_demo=slot_array,
+        receiver=receiver,
+        source=source,
+        offset=relative_pose(source_poses, poses[receiver]),
+        kind=np.concatenate(
+            (np.full(2 * (n - 1), SUCCESSOR, np.intp), np.full(ref_sample.size, REFERENCE, np.intp))
+        ),
+        psi=np.concatenate((np.ones(2 * (n - 1)), ref_weight)),
+        obstacle_candidate=np.logical_and(~linked, ~near_in_demo),
+    )

@@ -1,0 +1,220 @@
+"""The online oriented-particle simulation (Section III): one demonstration, a changing scene.
+
+Usage::
+
+    sim = ParticleSimulation(demo, EngineParams())
+    sim.set_scene(scene)          # at any moment; the simulation continues from where it is
+    while not sim.converged:
+        sim.step()
+    adapted = sim.result()
+
+Reference particles are not simulated: their poses come from the scene (perception), and the
+trajectory's pull on them is ignored, as in the paper, where objects move only when the world does.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .errors import UnknownReference
+from .integrator import State, rk4_step
+from .links import Links, build_links
+from .model import AdaptationResult, AdaptationStats, Demonstration, Reference, Scene
+from .params import EngineParams
+from .potentials import LinkForces, Obstacles, clearance, obstacle_forces
+from .preprocess import remove_duplicates
+from .stiffness import Spectrum, auto_damping, auto_dt, spectrum
+
+Array = NDArray[np.float64]
+
+
+class ParticleSimulation:
+    """Particles of one demonstration, relaxing towards the minimum-energy state of the scene."""
+
+    def __init__(self, demo: Demonstration, params: EngineParams | None = None) -> None:
+        self.params = params or EngineParams()
+        self.demonstration = remove_duplicates(demo, self.params.min_sample_distance)
+        self.links: Links = build_links(
+            self.demonstration, self.params.d_max, self.params.start_link
+        )
+        poses = self.demonstration.poses
+        zeros = np.zeros((self.demonstration.n, 3))
+        self.state = State(p=poses[:, :3].copy(), q=poses[:, 3:].copy(), v=zeros, w=zeros.copy())
+        self._link_forces = LinkForces(self.links, self.params)
+        self.spectrum: Spectrum = spectrum(self.demonstration.n, self.links, self.params)
+        self.damping = (
+            auto_damping(self.spectrum) if self.params.damping is None else self.params.damping
+        )
+        self.dt = 0.0  # set with the scene: obstacles stiffen the system
+        self._slot_poses = self.links.slot_poses_demo.copy()
+        self._references = {r.id: r for r in self.demonstration.references}
+        self._set_obstacles(())
+        self._accel: tuple[Array, Array] | None = None
+        self._residual = np.inf
+        self._distance = np.inf
+        self.steps_since_change = 0
+        self.total_steps = 0
+        self.missing_references: tuple[str, ...] = ()
+        self._seconds = 0.0
+
+    # -- scene -------------------------------------------------------------------------------
+
+    def set_scene(self, scene: Scene) -> None:
+        """Move the reference particles to ``scene``; velocities and positions are kept (online).
+
+        References of the demonstration that the scene lacks keep their demonstrated poses (listed
+        in :attr:`missing_references`); a scene reference the demonstration does not know raises
+        :class:`UnknownReference`. Without ``robot_start`` the demonstrated start is kept.
+        """
+        for ref_id in scene.references:
+            if ref_id not in self._references:
+                raise UnknownReference(ref_id, self._references)
+        slot_poses = self.links.slot_poses_demo.copy()
+        refs: list[Reference] = []
+        for k, ref in enumerate(self.demonstration.references):
+            now = scene.references.get(ref.id, ref)
+            slot_poses[k] = now.pose
+            refs.append(now)
+        start = self.links.start_slot
+        if start is not None and scene.robot_start is not None:
+            slot_poses[start] = scene.robot_start
+        self.missing_references = tuple(
+            r.id for r in self.demonstration.references if r.id not in scene.references
+        )
+        self._slot_poses = slot_poses
+        self._references = {r.id: r for r in refs}
+        self._set_obstacles(scene.obstacles)
+        self._accel = None
+        self._residual = np.inf
+        self._distance = np.inf
+        self.steps_since_change = 0
+        self._seconds = 0.0
+
+    def _set_obstacles(self, extra: tuple[Reference, ...]) -> None:
+        """Obstacles of the current scene, and the step size they allow."""
+        refs = [self._references[r.id] for r in self.demonstration.references] + list(extra)
+        n = self.demonstration.n
+        candidate = np.concatenate(
+            (self.links.obstacle_candidate, np.ones((n, len(extra)), dtype=bool)), axis=1
+        )
+        self._obstacles = Obstacles(
+            positions=np.array([r.pose[:3] for r in refs], dtype=np.float64).reshape(-1, 3),
+            radii=np.array([r.radius for r in refs], dtype=np.float64),
+            candidate=candidate,
+        )
+        acting = self._obstacles.radii[candidate.any(axis=0)]
+        min_radius = float(acting.min()) if acting.size else None
+        self.dt = (
+            auto_dt(self.spectrum, self.params.k_collision, min_radius)
+            if self.params.dt is None
+            else self.params.dt
+        )
+
+    @property
+    def references(self) -> tuple[Reference, ...]:
+        """The demonstration's references as they are in the current scene."""
+        return tuple(self._references[r.id] for r in self.demonstration.references)
+
+    # -- dynamics ----------------------------------------------------------------------------
+
+    def _forces(self, s: State) -> tuple[Array, Array]:
+        """Conservative forces and torques (no damping) at state ``s``."""
+        F, tau = self._link_forces(s.p, s.q, self._slot_poses)
+        return F + obstacle_forces(
+            s.p, self._obstacles, self.params.k_collision, self.params.collision_law == "shifted"
+        ), tau
+
+    def _dynamics(self, s: State) -> tuple[Array, Array]:
+        """Accelerations with viscous damping opposing the velocities (III-B, sign as intended)."""
+        F, tau = self._forces(s)
+        c = self.damping
+        return F - c * s.v, tau - c * s.w
+
+    def step(self) -> None:
+        """Advance the simulation by one RK4 step of ``params.dt``."""
+        t0 = time.perf_counter()
+        if self._accel is None:
+            self._accel = self._dynamics(self.state)
+        self.state = rk4_step(self.state, self.dt, self._dynamics, self._accel)
+        F, tau = self._forces(self.state)
+        c = self.damping
+        self._accel = (F - c * self.state.v, tau - c * self.state.w)
+        self._residual = float(
+            max(np.max(np.linalg.norm(F, axis=1)), np.max(np.linalg.norm(tau, axis=1)))
+        )
+        # ‖x − x*‖ ≤ ‖A⁻¹‖·‖F‖ = ‖F‖/λ_min for the linearised chain: a distance [m, rad].
+        floor = 1e-12
+        self._distance = float(
+            max(
+                np.linalg.norm(F) / max(self.spectrum.pos_min, floor),
+                np.linalg.norm(tau) / max(self.spectrum.rot_min, floor),
+            )
+        )
+        self.steps_since_change += 1
+        self.total_steps += 1
+        self._seconds += time.perf_counter() - t0
+
+    @property
+    def energy(self) -> float:
+        """Kinetic energy E of the trajectory particles (III-D) [J]."""
+        return self.state.kinetic_energy()
+
+    @property
+    def residual(self) -> float:
+        """Largest net force or torque on a particle after the last step (inf before any step)."""
+        return self._residual
+
+    @property
+    def distance_to_equilibrium(self) -> float:
+        """Estimated distance of the particles from the equilibrium, ‖F‖/λ_min [m or rad]."""
+        return self._distance
+
+    @property
+    def converged(self) -> bool:
+        """The stop criterion: E < ε (III-D) *and* distance to equilibrium < tol, after a step.
+
+        Right after a scene change every velocity is zero, so E = 0 < ε although nothing has
+        moved yet; the residual test (and requiring one step) keeps that from counting. The energy
+        alone is also a poor test later on: a long chain's slowest mode creeps with little kinetic
+        energy while still far from rest (docs/algorithm.md, "Stopping").
+        """
+        return (
+            self.steps_since_change > 0
+            and self.energy < self.params.eps
+            and self._distance < self.params.tol
+        )
+
+    def run(self, max_steps: int | None = None) -> bool:
+        """Step until converged or ``max_steps`` (default ``params.max_steps``) more steps; True if
+        converged."""
+        budget = self.params.max_steps if max_steps is None else max_steps
+        for _ in range(budget):
+            if self.converged:
+                return True
+            self.step()
+        return self.converged
+
+    # -- results -----------------------------------------------------------------------------
+
+    def poses(self) -> Array:
+        """Current (n, 7) poses of the trajectory particles."""
+        return np.concatenate((self.state.p, self.state.q), axis=1)
+
+    def stats(self) -> AdaptationStats:
+        """How the adaptation since the last scene change went."""
+        return AdaptationStats(
+            iterations=self.steps_since_change,
+            converged=self.converged,
+            energy=self.energy,
+            residual=self._residual if np.isfinite(self._residual) else 0.0,
+            seconds=self._seconds,
+            min_clearance=clearance(self.state.p, self._obstacles),
+        )
+
+    def result(self) -> AdaptationResult:
+        """The adapted trajectory as a demonstration in the current scene, with its stats."""
+        demo = self.demonstration.with_poses(self.poses(), self.references)
+        return AdaptationResult(demonstration=demo, stats=self.stats())

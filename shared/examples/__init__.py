@@ -1,0 +1,1 @@
+"""Bundled example files (JSON) and the script that generates them, :mod:`.make_examples`."""
