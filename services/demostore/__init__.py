@@ -1,0 +1,1 @@
+"""The demostore: versioned demonstrations in SQLite, served over Zenoh queryables."""

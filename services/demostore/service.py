@@ -1,0 +1,151 @@
+"""The demostore's Zenoh adapter: four queryables feeding one worker thread that owns the store.
+
+A queryable has a single callback thread, and a put of a long demonstration (encode, fsync) takes
+milliseconds to seconds; so callbacks only copy the payload and enqueue, and one worker runs the
+requests in arrival order and replies. One worker also satisfies SQLite's one-thread rule and
+serialises writes. A full queue is answered at once with ``busy`` instead of blocking the callback.
+"""
+
+from __future__ import annotations
+
+import logging
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import zenoh
+
+from shared.contract.codec import encode
+from shared.contract.messages import ErrorReply
+from shared.contract.session import load_config, open_unless_stopped
+from shared.contract.topics import DEFAULT_PREFIX, DEMOSTORE_OPS, Topics
+
+from .handlers import handle
+from .store import DemoStore
+
+log = logging.getLogger("services.demostore")
+
+
+@dataclass(frozen=True)
+class DemostoreConfig:
+    """How the demostore runs.
+
+    Attributes:
+        db: the SQLite file (created with its directory).
+        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
+        prefix: topic prefix of the system.
+        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        queue_size: requests waiting for the worker before new ones are refused as busy.
+    """
+
+    db: Path = Path("recordings/demos.sqlite")
+    connect: tuple[str, ...] = ()
+    prefix: str = DEFAULT_PREFIX
+    connect_timeout_s: float | None = None
+    queue_size: int = 64
+
+
+@dataclass
+class _Request:
+    query: zenoh.Query
+    op: str
+    key: str  # the queryable's concrete key, which replies must use
+    payload: bytes
+
+
+class Worker:
+    """Runs queued requests against the store, one at a time on its own thread, replying to each."""
+
+    def __init__(self, store: DemoStore, queue_size: int) -> None:
+        self.store = store
+        self.requests: queue.Queue[_Request | None] = queue.Queue(queue_size)
+        self._thread = threading.Thread(target=self._run, name="demostore-worker")
+        self._stopped = False
+
+    def start(self) -> None:
+        """Start serving queued requests."""
+        self._thread.start()
+
+    def submit(self, query: zenoh.Query, op: str, key: str) -> None:
+        """Enqueue a query (called on the queryable's thread: must return quickly)."""
+        payload = query.payload.to_bytes() if query.payload is not None else b""
+        try:
+            self.requests.put_nowait(_Request(query, op, key, payload))
+        except queue.Full:
+            _refuse(query, f"{op}: queue full, retry later")
+
+    def shutdown(self) -> None:
+        """Finish the requests queued so far, stop the thread, refuse any that came later."""
+        if self._stopped:
+            return
+        self._stopped = True
+        if self._thread.is_alive():
+            self.requests.put(None)  # after the queued requests: they are answered first
+            self._thread.join()
+        while True:
+            try:
+                late = self.requests.get_nowait()
+            except queue.Empty:
+                break
+            if late is not None:
+                _refuse(late.query, f"{late.op}: demostore is shutting down")
+
+    def _run(self) -> None:
+        while (request := self.requests.get()) is not None:
+            ok, reply = handle(self.store, request.op, request.payload)
+            try:
+                with request.query:  # leaving the block finalises the query for the querier
+                    if ok:
+                        request.query.reply(request.key, reply)
+                    else:
+                        request.query.reply_err(reply)
+            except Exception as exc:  # the querier gave up, or the session is closing
+                log.warning("%s: could not reply: %s", request.op, exc)
+
+
+def _refuse(query: zenoh.Query, message: str) -> None:
+    try:
+        with query:
+            query.reply_err(encode(ErrorReply("busy", message)))
+    except Exception as exc:
+        log.warning("could not refuse a query: %s", exc)
+
+
+def callback_for(worker: Worker, op: str, key: str) -> Callable[[zenoh.Query], None]:
+    """The queryable callback of operation ``op`` on ``key``: hand the query to ``worker``."""
+
+    def on_query(query: zenoh.Query) -> None:
+        worker.submit(query, op, key)
+
+    return on_query
+
+
+def run(config: DemostoreConfig, stop: threading.Event) -> None:
+    """Serve the store over Zenoh until ``stop`` is set."""
+    topics = Topics(config.prefix)
+    zconf = load_config(
+        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
+    )
+    store = DemoStore(config.db, check_same_thread=False)  # used by the worker thread only
+    worker = Worker(store, config.queue_size)
+    worker.start()
+    try:
+        log.info("store %s open; waiting for the hub", config.db)
+        session = open_unless_stopped(zconf, stop)
+        if session is None:
+            return
+        with session:
+            keys = [topics.demostore(op) for op in DEMOSTORE_OPS]
+            for op, key in zip(DEMOSTORE_OPS, keys, strict=True):
+                session.declare_queryable(key, callback_for(worker, op, key))
+            # Declared after the queryables: a client seeing the token can query at once.
+            with session.liveliness().declare_token(topics.alive("demostore")):
+                log.info("demostore ready: %s", ", ".join(keys))
+                stop.wait()
+            worker.shutdown()  # while the session is open, so queued requests get answers
+        log.info("demostore stopped")
+    finally:
+        worker.shutdown()
+        store.close()

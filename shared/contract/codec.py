@@ -1,0 +1,187 @@
+"""The one codec: a message ⇄ msgpack bytes, validated on the way in.
+
+Wire format (see docs/messages.md): a msgpack map ``{"schema": "pbd.<name>/<version>", "body":
+{field: value}}``. Nested records are maps of their fields, tuples are arrays, None is nil, and a
+NumPy array is msgpack extension type :data:`ARRAY_EXT` holding the msgpack array
+``[dtype, shape, raw]``: dtype a NumPy type string (``"<f8"``), shape a list of ints, raw the
+C-ordered little-endian bytes. Raw bytes pack and unpack ~40× faster than nested lists.
+
+Readers ignore body fields they do not know, so adding an optional field keeps the version; any
+other change bumps it. :func:`decode` refuses, with :class:`DecodeError` (a one-line message that
+names the field), anything that is not a valid message of the expected class: wrong schema or
+version, bad shapes, NaN, non-unit quaternions, and payloads or arrays past the size limits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import math
+import types
+import typing
+from collections.abc import Mapping
+from typing import Any, ClassVar, Protocol, TypeVar
+
+import msgpack
+import numpy as np
+
+from .fields import MAX_SAMPLES, InvalidMessage
+
+#: msgpack extension type code of a NumPy array.
+ARRAY_EXT = 1
+
+#: Largest payload :func:`decode` accepts and :func:`encode` produces [bytes].
+MAX_PAYLOAD = 64 * 1024 * 1024
+
+# Array dtypes a peer may send; anything else (objects, big-endian…) is refused.
+_DTYPES = frozenset({"<f8", "<f4", "<i8", "<i4", "|u1", "|b1"})
+_MAX_DIMS = 4
+
+
+class DecodeError(ValueError):
+    """A payload that is not a valid message of the expected type; the text names the field."""
+
+
+class Message(Protocol):
+    """Any message class of the contract: a frozen dataclass with a ``SCHEMA`` tag."""
+
+    SCHEMA: ClassVar[str]
+
+
+M = TypeVar("M", bound=Message)
+
+
+def encode(msg: Message) -> bytes:
+    """Pack ``msg`` into bytes; raises :class:`InvalidMessage` past :data:`MAX_PAYLOAD`."""
+    if not dataclasses.is_dataclass(msg) or not isinstance(getattr(msg, "SCHEMA", None), str):
+        raise TypeError(f"{type(msg).__name__} is not a message of the contract")
+    payload: bytes = msgpack.packb({"schema": msg.SCHEMA, "body": _to_wire(msg)}, use_bin_type=True)
+    if len(payload) > MAX_PAYLOAD:
+        raise InvalidMessage(
+            f"{msg.SCHEMA}: encoded size {len(payload)} bytes exceeds {MAX_PAYLOAD} bytes"
+        )
+    return payload
+
+
+def decode(payload: bytes, cls: type[M]) -> M:
+    """Unpack and validate a message of class ``cls``; raises :class:`DecodeError`."""
+    if len(payload) > MAX_PAYLOAD:
+        raise DecodeError(f"payload: {len(payload)} bytes, at most {MAX_PAYLOAD} allowed")
+    try:
+        top = msgpack.unpackb(payload, ext_hook=_array_from_ext, raw=False, strict_map_key=True)
+    except Exception as exc:  # msgpack raises half a dozen types for malformed input
+        raise DecodeError(f"payload: not a msgpack message ({type(exc).__name__}: {exc})") from None
+    if not isinstance(top, dict) or not isinstance(top.get("body"), dict):
+        raise DecodeError("payload: expected a map with 'schema' and 'body'")
+    _check_schema(top.get("schema"), cls.SCHEMA)
+    try:
+        return typing.cast(M, _build(cls, top["body"], ""))
+    except (InvalidMessage, DecodeError) as exc:
+        raise DecodeError(f"{cls.SCHEMA}: {exc}") from None
+
+
+def _check_schema(got: Any, want: str) -> None:
+    if not isinstance(got, str) or got.count("/") != 1:
+        raise DecodeError(f"schema: expected a tag like {want!r}, got {got!r}")
+    name, version = got.split("/")
+    want_name, want_version = want.split("/")
+    if name != want_name:
+        raise DecodeError(f"schema: expected {want_name}, got {name}")
+    if version != want_version:
+        raise DecodeError(
+            f"schema: version {version} of {name} is not supported (this reader knows "
+            f"version {want_version})"
+        )
+
+
+def _to_wire(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        arr = np.ascontiguousarray(value, dtype=value.dtype.newbyteorder("<"))
+        body = msgpack.packb([arr.dtype.str, list(arr.shape), arr.tobytes()], use_bin_type=True)
+        return msgpack.ExtType(ARRAY_EXT, body)
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _to_wire(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, list | tuple):
+        return [_to_wire(v) for v in value]
+    if isinstance(value, Mapping):
+        return {k: _to_wire(v) for k, v in value.items()}
+    if isinstance(value, np.generic):
+        return value.item()  # msgpack cannot pack np.float32 or np.int64
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class _BadExt:
+    """An extension value that is not a valid array; the field holding it reports ``reason``."""
+
+    reason: str
+
+
+def _array_from_ext(code: int, data: bytes) -> np.ndarray[Any, Any] | _BadExt:
+    # The unpacker does not know which field it is in: a bad array becomes a marker that the
+    # field conversion turns into an error naming the field.
+    if code != ARRAY_EXT:
+        return _BadExt(f"unknown msgpack extension type {code}")
+    try:
+        dtype, shape, raw = msgpack.unpackb(data, raw=False)
+    except Exception:
+        return _BadExt("array extension body is not [dtype, shape, bytes]")
+    if dtype not in _DTYPES:
+        return _BadExt(f"array dtype {dtype!r} not allowed (one of {sorted(_DTYPES)})")
+    if (
+        not isinstance(shape, list)
+        or len(shape) > _MAX_DIMS
+        or not all(isinstance(s, int) and s >= 0 for s in shape)
+    ):
+        return _BadExt(f"bad array shape {shape!r}")
+    if shape and shape[0] > MAX_SAMPLES:
+        return _BadExt(f"array of {shape[0]} rows, at most {MAX_SAMPLES} allowed")
+    if not isinstance(raw, bytes) or len(raw) != math.prod(shape) * np.dtype(dtype).itemsize:
+        return _BadExt(f"array byte length does not match shape {shape} of {dtype}")
+    return np.frombuffer(raw, dtype=dtype).reshape(shape)
+
+
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    return typing.get_type_hints(cls)
+
+
+def _build(cls: type, data: Any, path: str) -> Any:
+    """Construct dataclass ``cls`` from a decoded map, converting nested fields by type hint."""
+    if not isinstance(data, dict):
+        raise DecodeError(f"{path or 'body'}: expected a map of {cls.__name__} fields")
+    hints = _hints(cls)
+    kwargs: dict[str, Any] = {}
+    for fld in dataclasses.fields(cls):
+        where = f"{path}.{fld.name}" if path else fld.name
+        if fld.name in data:
+            kwargs[fld.name] = _convert(hints[fld.name], data[fld.name], where)
+        elif fld.default is dataclasses.MISSING and fld.default_factory is dataclasses.MISSING:
+            raise DecodeError(f"field {where} is missing")
+    return cls(**kwargs)
+
+
+def _convert(tp: Any, value: Any, path: str) -> Any:
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
+    if origin in (types.UnionType, typing.Union):  # X | None
+        if value is None:
+            return None
+        (inner,) = [a for a in args if a is not type(None)]
+        return _convert(inner, value, path)
+    if value is None:
+        raise DecodeError(f"field {path}: must not be nil")
+    if isinstance(value, _BadExt):
+        raise DecodeError(f"field {path}: {value.reason}")
+    if dataclasses.is_dataclass(tp):
+        return _build(typing.cast(type, tp), value, path)
+    if origin is tuple:
+        if not isinstance(value, list):
+            raise DecodeError(f"field {path}: expected an array")
+        return tuple(_convert(args[0], v, f"{path}[{i}]") for i, v in enumerate(value))
+    if origin in (Mapping, dict):
+        if not isinstance(value, dict):
+            raise DecodeError(f"field {path}: expected a map")
+        return {k: _convert(args[1], v, f"{path}.{k}") for k, v in value.items()}
+    # Scalars, arrays and Any: the message's own checks decide, and name the field.
+    return value

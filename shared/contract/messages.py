@@ -1,0 +1,285 @@
+"""The messages every service exchanges: typed, versioned, validated on construction.
+
+Conventions, fixed once for every message:
+- SI units: metres, seconds, radians, joules; times are Unix time [s] (``time.time()``) taken at
+  the source, so latency can be measured across processes on one clock-synchronised network;
+- a pose is ``[x, y, z, qx, qy, qz, qw]`` (quaternion xyzw, as Pinocchio's ``SE3ToXYZQUAT``, Rerun,
+  ROS and scipy): a frame's position [m] and orientation in the world frame;
+- world = robot base frame, right-handed, unless a field names another frame;
+- quaternions within 1e-3 of unit length are renormalised, farther ones refused.
+
+Each class has a ``SCHEMA`` tag ``"pbd.<name>/<version>"``. A change that an old reader would
+misread bumps the version; :mod:`shared.contract.codec` refuses versions it does not know. Building
+a message with a bad field raises :class:`~shared.contract.fields.InvalidMessage` naming the field,
+so an invalid message never exists, here or after decoding. Arrays are read-only float64 copies.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+from . import fields as f
+from .fields import Array, InvalidMessage
+
+
+def _set(obj: object, name: str, value: Any) -> None:
+    # Frozen dataclasses: __post_init__ stores the cleaned value through object.__setattr__.
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True, eq=False)
+class ReferenceEntry:
+    """An object or marker in a scene: its pose and bounding-sphere radius [m]."""
+
+    id: str
+    pose: Array  # (7,) in the world frame
+    radius: float  # [m], ≥ 0
+
+    def __post_init__(self) -> None:
+        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "pose", f.poses(self.pose, f"reference {self.id!r} pose", rows=False))
+        _set(self, "radius", f.real(self.radius, f"reference {self.id!r} radius", minimum=0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class SceneUpdate:
+    """A new situation for the engine: references now, robot start, extra obstacles."""
+
+    SCHEMA: ClassVar[str] = "pbd.scene_update/1"
+
+    references: tuple[ReferenceEntry, ...]  # ids unique; missing ones keep their demonstrated pose
+    source_time: float  # [s] Unix time the scene was observed
+    seq: int  # ≥ 0, increases by one per update of a source
+    robot_start: Array | None = None  # (7,) current tool pose, or None: keep the demonstrated start
+    obstacles: tuple[ReferenceEntry, ...] = ()  # objects not in the demonstration; they only repel
+
+    def __post_init__(self) -> None:
+        _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
+        _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        _set(self, "seq", f.integer(self.seq, "seq"))
+        if self.robot_start is not None:
+            _set(self, "robot_start", f.poses(self.robot_start, "robot_start", rows=False))
+
+
+@dataclass(frozen=True, eq=False)
+class Observation:
+    """One reference as perception sees it: ``pose`` is required when ``seen``.
+
+    When not seen, ``pose`` is the last known pose, or None if it was never seen.
+    """
+
+    id: str
+    seen: bool
+    pose: Array | None = None  # (7,) in the world frame
+
+    def __post_init__(self) -> None:
+        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "seen", f.flag(self.seen, f"observation {self.id!r} seen"))
+        if self.pose is not None:
+            _set(self, "pose", f.poses(self.pose, f"observation {self.id!r} pose", rows=False))
+        elif self.seen:
+            raise InvalidMessage(f"observation {self.id!r} pose: required when seen is true")
+
+
+@dataclass(frozen=True, eq=False)
+class ReferencePoses:
+    """Perception's estimate of every tracked reference, one message per camera frame."""
+
+    SCHEMA: ClassVar[str] = "pbd.reference_poses/1"
+
+    observations: tuple[Observation, ...]  # ids unique
+    source_time: float  # [s] Unix time the camera frame was taken
+    seq: int  # ≥ 0, camera frame counter
+
+    def __post_init__(self) -> None:
+        _set(self, "observations", f.records(self.observations, Observation, "observations"))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        _set(self, "seq", f.integer(self.seq, "seq"))
+
+
+def _trajectory(msg: object, times: Any, poses: Any, gripper: Any) -> int:
+    """Check and store the (n,) times, (n, 7) poses and (n,) gripper of ``msg``; return n."""
+    p = f.poses(poses, "poses", rows=True)
+    n = int(p.shape[0])
+    t = f.array(times, "times", (None,))
+    f.same_length("times", t.shape[0], n, "poses")
+    if n and (t[1:] < t[:-1]).any():
+        raise InvalidMessage("times: must not decrease")
+    _set(msg, "times", t)
+    _set(msg, "poses", p)
+    if gripper is not None:
+        # NaN marks a sample without a gripper value (as in the engine's Demonstration).
+        g = f.array(gripper, "gripper", (None,), allow_nan=True)
+        f.same_length("gripper", g.shape[0], n, "poses")
+        _set(msg, "gripper", g)
+    return n
+
+
+@dataclass(frozen=True, eq=False)
+class DemonstrationMsg:
+    """A whole demonstration, as stored by the demostore and loaded by the engine.
+
+    ``version`` is assigned by the demostore (1, 2, …); 0 means "not stored yet", and a put
+    ignores it. ``extras`` is empty or one plain-data record per sample.
+    """
+
+    SCHEMA: ClassVar[str] = "pbd.demonstration/1"
+
+    name: str
+    times: Array  # (n,) [s], non-decreasing
+    poses: Array  # (n, 7) tool-centre-point poses
+    references: tuple[ReferenceEntry, ...] = ()
+    gripper: Array | None = None  # (n,) [m] opening, NaN where a sample has none
+    extras: tuple[Mapping[str, Any], ...] = ()
+    version: int = 0
+
+    def __post_init__(self) -> None:
+        _set(self, "name", f.text(self.name, "name"))
+        n = _trajectory(self, self.times, self.poses, self.gripper)
+        _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
+        extras = tuple(f.plain(e, f"extras[{i}]") for i, e in enumerate(self.extras))
+        for i, record in enumerate(extras):
+            if not isinstance(record, dict):
+                raise InvalidMessage(f"extras[{i}]: expected a map, got {type(record).__name__}")
+        if extras:
+            f.same_length("extras", len(extras), n, "samples")
+        _set(self, "extras", extras)
+        _set(self, "version", f.integer(self.version, "version"))
+
+
+@dataclass(frozen=True, eq=False)
+class AdaptedTrajectory:
+    """The engine's current answer to a scene: the adapted trajectory and how far it got."""
+
+    SCHEMA: ClassVar[str] = "pbd.adapted_trajectory/1"
+
+    demo_name: str
+    times: Array  # (n,) [s]
+    poses: Array  # (n, 7)
+    iteration: int  # integrator steps since the scene changed
+    energy: float  # [J, unit masses] kinetic energy of the particle system
+    residual: float  # [N or N·m] largest net force or torque on a particle
+    converged: bool
+    scene_seq: int  # SceneUpdate.seq this trajectory answers
+    source_time: float  # [s] SceneUpdate.source_time it answers
+    publish_time: float  # [s] Unix time the engine published it
+    gripper: Array | None = None  # (n,) as in the demonstration
+
+    def __post_init__(self) -> None:
+        _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+        _trajectory(self, self.times, self.poses, self.gripper)
+        _set(self, "iteration", f.integer(self.iteration, "iteration"))
+        _set(self, "energy", f.real(self.energy, "energy", minimum=0.0))
+        _set(self, "residual", f.real(self.residual, "residual", minimum=0.0))
+        _set(self, "converged", f.flag(self.converged, "converged"))
+        _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        _set(self, "publish_time", f.real(self.publish_time, "publish_time", minimum=0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class EngineStatus:
+    """The engine's heartbeat: what it is doing and how often it refused input.
+
+    ``state`` is one of ``"idle"`` (no demonstration), ``"ready"`` (loaded, no scene),
+    ``"adapting"``, ``"converged"`` or ``"error"``; ``errors`` counts refused inputs by kind
+    (e.g. ``{"decode": 2, "unknown_reference": 1}``).
+    """
+
+    SCHEMA: ClassVar[str] = "pbd.engine_status/1"
+    STATES: ClassVar[tuple[str, ...]] = ("idle", "ready", "adapting", "converged", "error")
+
+    state: str
+    iteration: int
+    energy: float  # [J]
+    converged: bool
+    source_time: float  # [s] Unix time of this status
+    demo_name: str | None = None
+    errors: Mapping[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.state not in self.STATES:
+            raise InvalidMessage(f"state: {self.state!r} is not one of {', '.join(self.STATES)}")
+        if self.demo_name is not None:
+            _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+        _set(self, "iteration", f.integer(self.iteration, "iteration"))
+        _set(self, "energy", f.real(self.energy, "energy", minimum=0.0))
+        _set(self, "converged", f.flag(self.converged, "converged"))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        counts: dict[str, int] = {}
+        for key, count in dict(self.errors).items():
+            counts[f.text(key, "errors key")] = f.integer(count, f"errors[{key!r}]")
+        _set(self, "errors", counts)
+
+
+@dataclass(frozen=True, eq=False)
+class RobotState:
+    """What the robot driver measures, at its control rate."""
+
+    SCHEMA: ClassVar[str] = "pbd.robot_state/1"
+
+    joint_positions: Array  # (j,) [rad]
+    tool_pose: Array  # (7,) tool centre point in the world (= base) frame
+    source_time: float  # [s] Unix time of the measurement
+    gripper: float | None = None  # [m] opening, None without a gripper
+
+    def __post_init__(self) -> None:
+        _set(self, "joint_positions", f.array(self.joint_positions, "joint_positions", (None,)))
+        _set(self, "tool_pose", f.poses(self.tool_pose, "tool_pose", rows=False))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        if self.gripper is not None:
+            _set(self, "gripper", f.real(self.gripper, "gripper", minimum=0.0))
+
+
+@dataclass(frozen=True, eq=False)
+class RobotCommand:
+    """Tell the robot to execute an adapted trajectory, or to stop.
+
+    ``execute`` names the trajectory by the demonstration and the scene it answers
+    (``demo_name``, ``scene_seq`` of an :class:`AdaptedTrajectory`), so the driver runs exactly
+    the trajectory the operator saw, not whatever arrived last.
+    """
+
+    SCHEMA: ClassVar[str] = "pbd.robot_command/1"
+    ACTIONS: ClassVar[tuple[str, ...]] = ("execute", "stop")
+
+    action: str
+    seq: int  # ≥ 0, increases by one per command of a sender
+    source_time: float  # [s]
+    demo_name: str | None = None
+    scene_seq: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.action not in self.ACTIONS:
+            raise InvalidMessage(f"action: {self.action!r} is not one of {', '.join(self.ACTIONS)}")
+        _set(self, "seq", f.integer(self.seq, "seq"))
+        _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
+        if self.action == "execute" and (self.demo_name is None or self.scene_seq is None):
+            raise InvalidMessage("demo_name, scene_seq: required by action 'execute'")
+        if self.demo_name is not None:
+            _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+        if self.scene_seq is not None:
+            _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
+
+
+@dataclass(frozen=True, eq=False)
+class ErrorReply:
+    """The payload of every error reply to a query: what went wrong, in one line.
+
+    ``code`` is ``"bad_request"`` (fix the request), ``"not_found"``, ``"busy"`` (retry later)
+    or ``"internal"`` (a bug or a broken disk on the service's side).
+    """
+
+    SCHEMA: ClassVar[str] = "pbd.error/1"
+    CODES: ClassVar[tuple[str, ...]] = ("bad_request", "not_found", "busy", "internal")
+
+    code: str
+    message: str
+
+    def __post_init__(self) -> None:
+        if self.code not in self.CODES:
+            raise InvalidMessage(f"code: {self.code!r} is not one of {', '.join(self.CODES)}")
+        _set(self, "message", f.text(self.message, "message", allow_empty=True))

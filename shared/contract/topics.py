@@ -1,0 +1,94 @@
+"""Every Zenoh key expression of the system, built under one prefix (default ``"pbd"``).
+
+Services take a :class:`Topics` and call its methods; no key string is written anywhere else, so
+moving the whole system under another prefix (two robots on one network: ``"pbd/cell1"``) is one
+argument. The tree (docs/messages.md lists who publishes and who subscribes)::
+
+    <prefix>/scene/update                  SceneUpdate          publish
+    <prefix>/perception/references         ReferencePoses       publish
+    <prefix>/engine/trajectory             AdaptedTrajectory    publish
+    <prefix>/engine/status                 EngineStatus         publish
+    <prefix>/engine/control/load           DemoRef → DemoRef    queryable
+    <prefix>/demostore/{put,get,list,delete}                    queryables
+    <prefix>/robot/state                   RobotState           publish
+    <prefix>/robot/command                 RobotCommand         publish
+    <prefix>/alive/<service>               liveliness token
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+DEFAULT_PREFIX = "pbd"
+
+#: The demostore's operations, one queryable each.
+DEMOSTORE_OPS = ("put", "get", "list", "delete")
+
+# A chunk is non-empty and free of Zenoh's wildcard and reserved characters.
+_CHUNK = re.compile(r"[^/*$?#\s]+")
+
+
+def _check_chunks(key: str, what: str) -> str:
+    if not all(_CHUNK.fullmatch(chunk) for chunk in key.split("/")):
+        raise ValueError(
+            f"{what} {key!r}: use '/'-separated non-empty chunks without * $ ? # or spaces"
+        )
+    return key
+
+
+@dataclass(frozen=True)
+class Topics:
+    """The key expressions of one system; ``prefix`` is one or more chunks (``"pbd/cell1"``)."""
+
+    prefix: str = DEFAULT_PREFIX
+
+    def __post_init__(self) -> None:
+        _check_chunks(self.prefix, "topic prefix")
+
+    def _key(self, *chunks: str) -> str:
+        return "/".join((self.prefix, *chunks))
+
+    def scene_update(self) -> str:
+        """Scene updates for the engine (from perception or an operator tool)."""
+        return self._key("scene", "update")
+
+    def reference_poses(self) -> str:
+        """Per-frame reference estimates from perception."""
+        return self._key("perception", "references")
+
+    def adapted_trajectory(self) -> str:
+        """The engine's current adapted trajectory."""
+        return self._key("engine", "trajectory")
+
+    def engine_status(self) -> str:
+        """The engine's heartbeat."""
+        return self._key("engine", "status")
+
+    def engine_load(self) -> str:
+        """Queryable of the engine: load a stored demonstration."""
+        return self._key("engine", "control", "load")
+
+    def demostore(self, op: str) -> str:
+        """Queryable of the demostore for operation ``op`` (one of :data:`DEMOSTORE_OPS`)."""
+        if op not in DEMOSTORE_OPS:
+            raise ValueError(f"demostore operation {op!r}: one of {', '.join(DEMOSTORE_OPS)}")
+        return self._key("demostore", op)
+
+    def robot_state(self) -> str:
+        """Measured robot state from the driver."""
+        return self._key("robot", "state")
+
+    def robot_command(self) -> str:
+        """Commands to the robot driver."""
+        return self._key("robot", "command")
+
+    def alive(self, service: str) -> str:
+        """Liveliness token of ``service`` (one chunk, e.g. ``"demostore"``)."""
+        if "/" in service:
+            raise ValueError(f"service name {service!r}: one chunk, without '/'")
+        return self._key("alive", _check_chunks(service, "service name"))
+
+    def alive_any(self) -> str:
+        """Liveliness key expression matching every service's token."""
+        return self._key("alive", "*")
