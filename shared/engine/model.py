@@ -21,13 +21,17 @@ Array = NDArray[np.float64]
 
 #: How far from unit length a quaternion may be before it is rejected rather than normalised.
 QUAT_NORM_TOLERANCE = 1e-3
+#: Quaternions closer than this to unit length are kept bit for bit: dividing by a norm of
+#: 1 ± 1 ulp would move the last digit, so a file read and written again would change.
+QUAT_EXACT_TOLERANCE = 1e-12
 
 
 def check_pose(pose: Any, what: str, error: type[Exception] = InvalidDemonstration) -> Array:
     """Return ``pose`` as a float array of shape (…, 7) with unit quaternions, or raise ``error``.
 
     Quaternions within :data:`QUAT_NORM_TOLERANCE` of unit length are renormalised (files round
-    their digits); anything farther is a mistake and is refused.
+    their digits), those within :data:`QUAT_EXACT_TOLERANCE` are kept as they are; anything
+    farther is a mistake and is refused.
     """
     arr = np.array(pose, dtype=np.float64)
     if arr.shape[-1:] != (7,):
@@ -44,7 +48,8 @@ def check_pose(pose: Any, what: str, error: type[Exception] = InvalidDemonstrati
             f"{what}: quaternion length {norm.ravel()[first]:.6g} is not 1 (at index {first}); "
             "poses are [x, y, z, qx, qy, qz, qw]"
         )
-    arr[..., 3:] /= norm[..., None]
+    off = np.abs(norm - 1.0) > QUAT_EXACT_TOLERANCE
+    arr[..., 3:] /= np.where(off, norm, 1.0)[..., None]
     return arr
 
 

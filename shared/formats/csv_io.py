@@ -18,7 +18,6 @@ import numpy as np
 from shared.engine.model import QUAT_NORM_TOLERANCE, Demonstration, Reference
 
 from .errors import FormatError, engine_errors
-from .exact import fixed_poses
 from .json_io import load_json, read_text
 from .references import parse_references
 from .values import Node
@@ -120,7 +119,7 @@ def read_csv_demonstration(
         return Demonstration(
             name=Path(path).stem if name is None else name,
             times=np.array(times, dtype=np.float64),
-            poses=fixed_poses(np.array(poses, dtype=np.float64)),
+            poses=np.array(poses, dtype=np.float64),
             references=references,
             gripper=np.array(gripper, dtype=np.float64) if has_gripper else None,
         )

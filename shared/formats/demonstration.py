@@ -11,7 +11,6 @@ import numpy as np
 from shared.engine.model import Demonstration
 
 from .errors import engine_errors
-from .exact import fixed_poses
 from .json_io import dumps_document, load_json, parse_json, write_text
 from .references import parse_references, pose_to_json, reference_to_json
 from .values import Node, check_format
@@ -63,7 +62,7 @@ def parse_demonstration(doc: Any, source: str) -> Demonstration:
         return Demonstration(
             name=name,
             times=np.array(times, dtype=np.float64),
-            poses=fixed_poses(np.array(poses, dtype=np.float64)),
+            poses=np.array(poses, dtype=np.float64),
             references=tuple(references),
             gripper=np.array(gripper, dtype=np.float64) if has_gripper else None,
             extras=tuple(extras),
@@ -82,7 +81,7 @@ def read_demonstration(path: str | Path) -> Demonstration:
 
 def demonstration_to_json(demo: Demonstration) -> dict[str, Any]:
     """The document of ``demo``: samples without a gripper value (NaN) leave ``gripper`` out."""
-    poses = fixed_poses(demo.poses)
+    poses = demo.poses
     samples: list[dict[str, Any]] = []
     for i in range(demo.n):
         sample: dict[str, Any] = {"t": float(demo.times[i]), "pose": pose_to_json(poses[i])}

@@ -10,7 +10,6 @@ import numpy as np
 from shared.engine.model import Array, Reference
 
 from .errors import engine_errors
-from .exact import fixed_poses
 from .values import Node
 
 REFERENCE_KEYS = ("id", "pose", "radius")
@@ -26,7 +25,7 @@ def parse_reference(node: Node) -> Reference:
     if radius < 0.0:
         raise radius_node.fail(f"must be >= 0 m, got {radius!r}")
     with engine_errors(node.source, node.path):
-        return Reference(ref_id, fixed_poses(np.array(pose, dtype=np.float64)), radius)
+        return Reference(ref_id, np.array(pose, dtype=np.float64), radius)
 
 
 def parse_references(node: Node) -> list[Reference]:
@@ -45,8 +44,8 @@ def parse_references(node: Node) -> list[Reference]:
 
 
 def pose_to_json(pose: Array) -> list[float]:
-    """A pose as a list of Python floats (numpy scalars are not JSON), quaternion made exact."""
-    values: list[float] = fixed_poses(np.asarray(pose, dtype=np.float64)).tolist()
+    """A pose as a list of Python floats (numpy scalars are not JSON)."""
+    values: list[float] = np.asarray(pose, dtype=np.float64).tolist()
     return values
 
 

@@ -11,7 +11,6 @@ import numpy as np
 from shared.engine.model import Scene
 
 from .errors import engine_errors
-from .exact import fixed_poses
 from .json_io import dumps_document, load_json, parse_json, write_text
 from .references import parse_references, pose_to_json, reference_to_json
 from .values import Node, check_format
@@ -34,7 +33,7 @@ def parse_scene(doc: Any, source: str) -> Scene:
     start_node = root.optional("robot_start")
     robot_start = None
     if start_node is not None:
-        robot_start = fixed_poses(np.array(start_node.pose(), dtype=np.float64))
+        robot_start = np.array(start_node.pose(), dtype=np.float64)
     obstacles_node = root.optional("obstacles")
     obstacles = [] if obstacles_node is None else parse_references(obstacles_node)
     ref_ids = {r.id for r in references}

@@ -35,7 +35,6 @@ from shared.formats import (
     write_result,
     write_scene,
 )
-from shared.formats.exact import fixed_poses
 
 
 def _awkward_demo(n: int = 40, seed: int = 7) -> Demonstration:
@@ -90,9 +89,8 @@ def test_demonstration_round_trips_bit_for_bit(tmp_path: Path) -> None:
     assert demo.gripper is not None
     assert first.gripper is not None
     assert np.array_equal(first.gripper, demo.gripper, equal_nan=True)
-    # Quaternions are moved by at most 2 ulp to a fixed point of the engine's normalisation …
-    assert np.max(np.abs(first.poses[:, 3:] - demo.poses[:, 3:])) <= 4.5e-16
-    # … after which every further write and read is exact.
+    # Unit quaternions too, bit for bit, and so every further write and read.
+    assert np.array_equal(first.poses[:, 3:], demo.poses[:, 3:])
     write_demonstration(first, path)
     second = read_demonstration(path)
     _assert_same_demo(first, second)
@@ -197,16 +195,14 @@ def test_non_finite_stats_are_written_as_null() -> None:
     assert math.isnan(again.stats.residual)
 
 
-def test_fixed_poses_survive_the_engine_normalisation() -> None:
+def test_unit_quaternions_pass_the_pose_check_bit_for_bit() -> None:
     rng = np.random.default_rng(0)
     poses = rng.normal(size=(20000, 7))
     poses[:, 3:] /= np.linalg.norm(poses[:, 3:], axis=1, keepdims=True)
-    assert np.any(check_pose(check_pose(poses, "x"), "x") != check_pose(poses, "x"))
-    fixed = fixed_poses(poses)
-    assert np.array_equal(check_pose(fixed, "x"), fixed)
-    assert np.max(np.abs(fixed - check_pose(poses, "x"))) <= 4.5e-16
-    single = fixed_poses(poses[3])
-    assert np.array_equal(check_pose(single, "x"), single)
+    assert np.array_equal(check_pose(poses, "x"), poses)
+    rounded = poses.round(4)  # a file that rounded its digits is renormalised
+    checked = check_pose(rounded, "x")
+    np.testing.assert_allclose(np.linalg.norm(checked[:, 3:], axis=1), 1.0, atol=1e-15)
 
 
 def test_writer_output_is_strict_json_one_sample_per_line() -> None:

@@ -1,0 +1,75 @@
+"""``make bench``: every benchmark of the project, printed as tables and written as JSON.
+
+Usage: ``python -m bench [--budget-s S] [--out DIR] [--only NAME ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from bench import defaults, engine
+
+#: name → (title, run(args) → rows)
+SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any]]]]] = {
+    "engine": (
+        "RK4 simulation: step cost and convergence after a 15 cm / 90° target move",
+        lambda a: engine.run(a.budget_s),
+    ),
+    "defaults": (
+        "one parameter varied from the defaults, n = 300, 15 cm / 90° target move",
+        lambda a: defaults.run(),
+    ),
+    "obstacles": (
+        "obstacle force law and gain, an obstacle across the approach, n = 300",
+        lambda a: defaults.obstacle_rows(),
+    ),
+}
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    """A markdown table of ``rows`` (the keys of the first row are the columns)."""
+    if not rows:
+        return "(no rows)"
+    cols = list(rows[0])
+
+    def fmt(v: Any) -> str:
+        return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(fmt(r.get(c)) for c in cols) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
+    parser.add_argument("--budget-s", type=float, default=120.0, help="wall-clock cap per run [s]")
+    parser.add_argument("--out", type=Path, default=Path("recordings/bench"))
+    parser.add_argument("--only", nargs="*", choices=sorted(SECTIONS), default=None)
+    args = parser.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    machine = {
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+        "processor": platform.processor(),
+        "date": time.strftime("%Y-%m-%dT%H:%M:%S"),
+    }
+    for name in args.only or list(SECTIONS):
+        title, run = SECTIONS[name]
+        print(f"\n## {name}: {title}\n", flush=True)
+        rows = run(args)
+        print(table(rows), flush=True)
+        path = args.out / f"{name}.json"
+        path.write_text(json.dumps({"machine": machine, "rows": rows}, indent=2) + "\n")
+        print(f"\n(written to {path})", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
