@@ -12,8 +12,10 @@ its extreme eigenvalues cost O(n). The rotations obey the same structure with th
 - The slowest mode (λ_min) is why an explicit simulation of a long chain needs many steps; damping
   it critically, ``s_VD = 2·√λ_min``, gives the fastest decay every mode shares.
 - The stiffest mode (λ_max) bounds the RK4 step: ``dt·√λ_max`` must stay below ≈ 2.8.
-For the paper's cubic law the stiffness of a link grows as ``3·k·|e|²``; the automatic values use
-the stiffness at an error of d_max, a deliberately rough scale (docs/algorithm.md).
+For the paper's cubic law the stiffness of a link grows as ``3·k·|e|²``, from zero at rest to its
+largest at the largest error; the automatic values take that largest stiffness, at a position
+error of d_max and a rotation error of π (docs/algorithm.md, "Force law"), so the step is stable
+from the first step after a change, when the errors are largest.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from .links import REFERENCE, Links
 from .params import EngineParams
 
 #: Fraction of the RK4 stability limit (dt·√λ ≈ 2.8) used by the automatic step.
-STEP_SAFETY = 0.5
+STEP_SAFETY = 0.7
 #: RK4's stability limit on the imaginary axis, dt·√λ_max.
 RK4_LIMIT = 2.8
 
@@ -58,11 +60,13 @@ def _extremes(n: int, k_chain: float, diag_extra: np.ndarray) -> tuple[float, fl
 
 def spectrum(n: int, links: Links, params: EngineParams) -> Spectrum:
     """Extreme eigenvalues of the position and rotation stiffness matrices A (linear law)."""
-    scale = 1.0 if params.law == "linear" else 3.0 * links.d_max**2
+    linear = params.law == "linear"
+    pos_scale = 1.0 if linear else 3.0 * links.d_max**2
+    rot_scale = 1.0 if linear else 3.0 * math.pi**2
     refs = links.kind == REFERENCE
     weight = np.bincount(links.receiver[refs], weights=links.psi[refs], minlength=n)
-    pos = _extremes(n, scale * params.k_shape, scale * params.k_ref * weight)
-    rot = _extremes(n, scale * params.k_shape_rot, scale * params.k_ref_rot * weight)
+    pos = _extremes(n, pos_scale * params.k_shape, pos_scale * params.k_ref * weight)
+    rot = _extremes(n, rot_scale * params.k_shape_rot, rot_scale * params.k_ref_rot * weight)
     return Spectrum(pos_min=pos[0], pos_max=pos[1], rot_min=rot[0], rot_max=rot[1])
 
 

@@ -155,17 +155,21 @@ def test_the_stop_test_is_not_fooled_by_rest_right_after_a_change(demo: Demonstr
     assert sim.energy > 0.0 and not sim.converged
 
 
-def test_the_papers_cubic_law_moves_the_trajectory_the_same_way(demo: Demonstration) -> None:
+def test_the_papers_cubic_law_pulls_the_target_samples_towards_the_target(
+    demo: Demonstration,
+) -> None:
     scene = moved_target_scene(demo, shift=0.15, yaw_deg=90.0)
-    params = EngineParams(law="paper", k_shape=400, k_shape_rot=400, k_ref=400, k_ref_rot=400)
-    sim = ParticleSimulation(demo, params)
+    sim = ParticleSimulation(demo, EngineParams(law="paper"))
     sim.set_scene(scene)
-    sim.run(max_steps=3000)
-    linear = adapt(demo, scene).demonstration.poses
+    sim.run(max_steps=2000)
     at_target = _near(demo, "target", 0.025)
-    # Slow, as the paper's law is near its minimum, but on its way to the same place.
-    err = np.linalg.norm(sim.poses()[at_target, :3] - linear[at_target, :3], axis=1)
-    assert np.max(err) < 0.02
+    want = pose_compose(
+        scene.references["target"].pose, relative_pose(demo.reference("target").pose, demo.poses)
+    )
+    out = sim.poses()
+    # Slow near its minimum (docs/algorithm.md), but from 150 mm to within 20 mm in 2000 steps.
+    assert np.max(np.linalg.norm(out[at_target, :3] - want[at_target, :3], axis=1)) < 0.02
+    assert np.degrees(np.max(quat_angle(out[at_target, 3:], want[at_target, 3:]))) < 5.0
 
 
 def test_a_scene_reference_the_demonstration_does_not_know_is_refused(
