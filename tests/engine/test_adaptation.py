@@ -176,7 +176,7 @@ def test_a_scene_reference_the_demonstration_does_not_know_is_refused(
     demo: Demonstration,
 ) -> None:
     sim = ParticleSimulation(demo)
-    with pytest.raises(UnknownReference, match="'mug'.*known: box, target, tray"):
+    with pytest.raises(UnknownReference, match=r"'mug'.*known: box, target, tray"):
         sim.set_scene(Scene.of([Reference("mug", np.array([0.0, 0, 0, 0, 0, 0, 1]), 0.05)]))
 
 

@@ -1,0 +1,152 @@
+"""Whether a solved joint trajectory can be executed as demonstrated.
+
+Three checks per trajectory, each reported with sample indices and never hidden by clipping:
+
+- reach: samples whose tool pose IK could not reach (position or orientation error above the
+  tolerance of :class:`~shared.robot.ik.IKOptions`);
+- joint limits: samples where a joint sits on (within ``limit_margin`` of) one of its limits —
+  legal, but the arm has no room left there and IK may have bent elsewhere to get around it;
+- speed: joint speeds at the demonstrated timing, by finite differences over the sample times,
+  against the velocity limits. ``time_scale`` is how many times slower the trajectory would have
+  to run for every joint to stay within its limit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .arm import ArmModel
+from .trajectory import JointTrajectory
+
+Array = NDArray[np.float64]
+
+#: A joint this close to a position limit [rad] counts as at the limit.
+DEFAULT_LIMIT_MARGIN = 1e-3
+
+
+def joint_speeds(times: Array, q: Array) -> Array:
+    """Speeds (n-1, j) [rad/s] between consecutive samples: ``|q[i+1] - q[i]| / (t[i+1] - t[i])``.
+
+    Two samples at the same time with different joint positions give ``inf`` (an instant jump);
+    with the same positions, 0.
+    """
+    dq = np.abs(np.diff(q, axis=0))
+    dt = np.diff(times)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        speed = np.where(dt > 0.0, dq / np.where(dt > 0.0, dt, 1.0), np.where(dq > 0, np.inf, 0))
+    result: Array = speed.astype(np.float64)
+    return result
+
+
+@dataclass(frozen=True, eq=False)
+class FeasibilityReport:
+    """Reach, limits and speed of one joint trajectory (see the module docstring).
+
+    Attributes:
+        position_errors: (n,) tool position error per sample [m].
+        orientation_errors: (n,) tool orientation error per sample [rad].
+        unreachable: indices of the samples IK could not reach.
+        at_limit: indices of the samples with a joint at a position limit.
+        at_limit_joints: (n, j) which joints are at a limit, per sample.
+        speeds: (n-1, j) joint speeds between consecutive samples [rad/s].
+        velocity_limits: (j,) [rad/s].
+        too_fast: indices i of the segments (sample i to i+1) with a joint above its limit.
+    """
+
+    position_errors: Array
+    orientation_errors: Array
+    unreachable: tuple[int, ...]
+    at_limit: tuple[int, ...]
+    at_limit_joints: NDArray[np.bool_]
+    speeds: Array
+    velocity_limits: Array
+    too_fast: tuple[int, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of samples."""
+        return int(self.position_errors.shape[0])
+
+    @property
+    def max_speed(self) -> Array:
+        """(j,) largest speed of each joint [rad/s] (zeros for a single sample)."""
+        if self.speeds.shape[0] == 0:
+            return np.zeros(self.velocity_limits.shape)
+        result: Array = self.speeds.max(axis=0)
+        return result
+
+    @property
+    def time_scale(self) -> float:
+        """Largest speed-to-limit ratio over all joints: > 1 means too fast by that factor."""
+        ratio = self.max_speed / self.velocity_limits
+        return float(np.max(ratio)) if ratio.size else 0.0
+
+    @property
+    def reachable(self) -> bool:
+        """Every sample reached."""
+        return not self.unreachable
+
+    @property
+    def feasible(self) -> bool:
+        """Every sample reached and every joint within its velocity limit."""
+        return self.feasible_from(0)
+
+    def feasible_from(self, start: int) -> bool:
+        """Feasible from sample ``start`` on (a driver joining a trajectory mid-way)."""
+        return not any(i >= start for i in self.unreachable) and not any(
+            i >= start for i in self.too_fast
+        )
+
+    def summary(self, start: int = 0) -> str:
+        """One line for logs and error replies."""
+        bad_reach = [i for i in self.unreachable if i >= start]
+        bad_speed = [i for i in self.too_fast if i >= start]
+        parts = [f"{self.n} samples" + (f" (from sample {start})" if start else "")]
+        if bad_reach:
+            worst = int(np.argmax(self.position_errors))
+            parts.append(
+                f"{len(bad_reach)} unreachable (first {bad_reach[0]}, worst error "
+                f"{self.position_errors[worst] * 1e3:.1f} mm at sample {worst})"
+            )
+        if bad_speed:
+            parts.append(
+                f"joints too fast on {len(bad_speed)} segments (first {bad_speed[0]}): run "
+                f"{self.time_scale:.2f}x slower"
+            )
+        if self.at_limit:
+            parts.append(f"{len(self.at_limit)} samples at a joint limit")
+        if not bad_reach and not bad_speed:
+            parts.append("feasible")
+        return "; ".join(parts)
+
+
+def assess(
+    arm: ArmModel,
+    joints: JointTrajectory,
+    position_errors: Array,
+    orientation_errors: Array,
+    position_tolerance: float,
+    orientation_tolerance: float,
+    limit_margin: float = DEFAULT_LIMIT_MARGIN,
+) -> FeasibilityReport:
+    """The feasibility report of ``joints`` given the IK errors of its samples."""
+    lo, hi = arm.limits.lower, arm.limits.upper
+    unreachable = np.flatnonzero(
+        (position_errors > position_tolerance) | (orientation_errors > orientation_tolerance)
+    )
+    at_limit_joints = (joints.q <= lo + limit_margin) | (joints.q >= hi - limit_margin)
+    speeds = joint_speeds(joints.times, joints.q)
+    too_fast = np.flatnonzero(np.any(speeds > arm.limits.velocity, axis=1))
+    return FeasibilityReport(
+        position_errors=position_errors,
+        orientation_errors=orientation_errors,
+        unreachable=tuple(int(i) for i in unreachable),
+        at_limit=tuple(int(i) for i in np.flatnonzero(at_limit_joints.any(axis=1))),
+        at_limit_joints=at_limit_joints,
+        speeds=speeds,
+        velocity_limits=arm.limits.velocity.copy(),
+        too_fast=tuple(int(i) for i in too_fast),
+    )

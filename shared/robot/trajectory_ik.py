@@ -1,0 +1,113 @@
+"""Inverse kinematics of a whole tool trajectory, warm-started sample to sample.
+
+Consecutive samples of a demonstration are close, so the solution of one sample is an excellent
+start for the next (a few Gauss–Newton iterations) and keeps the arm on one IK branch: no elbow
+flips between samples. Random restarts are used only when a warm start fails, and only a few
+(``restarts``), because on a trajectory a restart can land on another branch — the feasibility
+report then shows it as a joint-speed spike.
+
+A driver that joins a trajectory mid-way (a new trajectory while executing the old one) solves
+from ``start_index`` forwards with the arm's current joints, and backwards from there for the
+earlier samples, so the whole plan lies on the branch the arm is on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .arm import ArmModel
+from .errors import InvalidTrajectory
+from .feasibility import DEFAULT_LIMIT_MARGIN, FeasibilityReport, assess
+from .ik import IKOptions, solve_pose
+from .trajectory import JointTrajectory, ToolTrajectory
+
+Array = NDArray[np.float64]
+
+#: Random restarts per sample when its warm start fails.
+TRAJECTORY_RESTARTS = 3
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryPlan:
+    """A tool trajectory with its joint solution and feasibility.
+
+    Attributes:
+        tool: the trajectory that was solved.
+        joints: the joint trajectory (same times and gripper); unreachable samples carry the
+            closest joint vector IK found, and are listed in ``report.unreachable``.
+        report: reach, limits and speeds.
+        start_index: the sample the solve started from (warm-started with ``q_start``).
+        iterations: IK iterations over all samples.
+    """
+
+    tool: ToolTrajectory
+    joints: JointTrajectory
+    report: FeasibilityReport
+    start_index: int
+    iterations: int
+
+
+def solve_trajectory(
+    arm: ArmModel,
+    trajectory: ToolTrajectory,
+    q_start: ArrayLike | None = None,
+    start_index: int = 0,
+    options: IKOptions | None = None,
+    restarts: int = TRAJECTORY_RESTARTS,
+    limit_margin: float = DEFAULT_LIMIT_MARGIN,
+) -> TrajectoryPlan:
+    """Solve every sample of ``trajectory``; never raises for unreachable samples (see report).
+
+    ``q_start`` is the arm's current joint vector [rad]: the start of the solve at
+    ``start_index``. Without it the start sample is solved cold (from ``arm.home()`` with the
+    full number of restarts of ``options``).
+    """
+    opts = options or IKOptions()
+    n = trajectory.n
+    if not 0 <= start_index < n:
+        raise InvalidTrajectory(f"start_index {start_index} is outside 0..{n - 1}")
+    q = np.zeros((n, arm.n_joints))
+    p_err = np.zeros(n)
+    r_err = np.zeros(n)
+    iterations = 0
+    # The start sample: warm from the arm's joints, with the full restart budget if that fails.
+    first = solve_pose(arm, trajectory.poses[start_index], q_start, opts, restarts=opts.restarts)
+    q[start_index], p_err[start_index], r_err[start_index] = (
+        first.q,
+        first.position_error,
+        first.orientation_error,
+    )
+    iterations += first.iterations
+    for order in (range(start_index + 1, n), range(start_index - 1, -1, -1)):
+        last_good = first.q
+        for i in order:
+            # A seed per sample keeps restarts reproducible and independent of the order.
+            res = solve_pose(
+                arm,
+                trajectory.poses[i],
+                last_good,
+                opts,
+                restarts=restarts,
+                seed=opts.seed + i,
+                validate=False,
+            )
+            q[i], p_err[i], r_err[i] = res.q, res.position_error, res.orientation_error
+            iterations += res.iterations
+            # An unreachable sample's best effort is often a stretched, singular arm: the next
+            # sample starts from the last reached one instead.
+            if res.reached:
+                last_good = res.q
+    joints = JointTrajectory(trajectory.times, q, trajectory.gripper)
+    report = assess(
+        arm,
+        joints,
+        p_err,
+        r_err,
+        opts.position_tolerance,
+        opts.orientation_tolerance,
+        limit_margin,
+    )
+    return TrajectoryPlan(trajectory, joints, report, start_index, iterations)

@@ -1,0 +1,202 @@
+"""The RobotDriver contract, run against every registered backend (sim and mock)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+from robot_testkit import ANG_TOL, POS_TOL, connected_driver, pose_errors, smooth_joints
+
+from shared.robot import (
+    BACKENDS,
+    DriverConfig,
+    InfeasibleTrajectory,
+    ManualClock,
+    Motion,
+    NotConnected,
+    RobotDriver,
+    ToolTrajectory,
+    UnknownBackend,
+    load_arm,
+    make_driver,
+    register_backend,
+)
+
+Array = NDArray[np.float64]
+ARM = load_arm()
+T, Q = smooth_joints(81, 2.0)  # samples every 25 ms
+POSES = ARM.fk_many(Q)
+GRIPPER = np.where(T < 1.0, 0.08, 0.0)  # open, then close at t = 1 s
+TRAJECTORY = ToolTrajectory(T, POSES, GRIPPER)
+
+
+@pytest.fixture(params=sorted(BACKENDS))
+def backend(request: pytest.FixtureRequest) -> str:
+    name: str = request.param
+    return name
+
+
+def _at_sample(driver: RobotDriver, i: int) -> None:
+    state = driver.state()
+    pos, ang = pose_errors(state.tool_pose, POSES[i])
+    assert pos <= POS_TOL and ang <= ANG_TOL, (i, pos, ang)
+    assert state.sample_index == i
+
+
+def test_backend_satisfies_the_protocol(backend: str) -> None:
+    assert isinstance(make_driver(backend, DriverConfig(arm=ARM)), RobotDriver)
+
+
+def test_calls_before_connect_are_refused(backend: str) -> None:
+    driver = make_driver(backend, DriverConfig(arm=ARM))
+    assert not driver.connected
+    with pytest.raises(NotConnected, match="connect"):
+        driver.state()
+    with pytest.raises(NotConnected):
+        driver.execute(TRAJECTORY)
+
+
+def test_idle_arm_reports_its_initial_joints_and_pose(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[10])
+    clock.advance(5.0)
+    state = driver.state()
+    assert state.motion is Motion.IDLE and state.progress is None
+    np.testing.assert_allclose(state.joint_positions, Q[10])
+    np.testing.assert_allclose(state.tool_pose, POSES[10], atol=1e-12)
+    assert state.gripper == 0.0 and state.time == 5.0
+
+
+def test_samples_are_reached_at_their_times_then_it_finishes(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    report = driver.execute(TRAJECTORY)
+    assert report.feasible and report.n == TRAJECTORY.n
+    for i in range(0, TRAJECTORY.n, 8):
+        clock.advance(float(T[i] - clock()))
+        _at_sample(driver, i)
+        state = driver.state()
+        assert state.motion is Motion.EXECUTING or i == TRAJECTORY.n - 1
+        assert state.gripper == pytest.approx(GRIPPER[i])
+    clock.advance(1.5)
+    state = driver.state()
+    assert state.motion is Motion.FINISHED
+    _at_sample(driver, TRAJECTORY.n - 1)
+    assert state.gripper == pytest.approx(0.0)
+    np.testing.assert_allclose(state.tool_pose, ARM.fk(state.joint_positions), atol=POS_TOL)
+
+
+def test_unreachable_trajectory_is_refused_and_the_arm_keeps_going(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    driver.execute(TRAJECTORY)
+    clock.advance(0.5)
+    poses = POSES.copy()
+    poses[[60, 70], 2] += 2.0
+    with pytest.raises(InfeasibleTrajectory, match="2 unreachable") as info:
+        driver.execute(ToolTrajectory(T, poses))
+    assert info.value.report.unreachable == (60, 70)
+    clock.advance(0.5)
+    assert driver.state().motion is Motion.EXECUTING
+    _at_sample(driver, 40)
+
+
+def test_too_fast_trajectory_is_refused_unless_not_strict(backend: str) -> None:
+    fast = ToolTrajectory(T / 20.0, POSES)
+    driver, _ = connected_driver(backend, ARM, Q[0])
+    with pytest.raises(InfeasibleTrajectory, match="too fast"):
+        driver.execute(fast)
+    assert driver.state().motion is Motion.IDLE
+    lax = make_driver(backend, DriverConfig(arm=ARM, q_initial=Q[0], strict=False))
+    lax.connect()
+    assert lax.execute(fast).too_fast
+
+
+def test_stop_freezes_the_arm(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    driver.execute(TRAJECTORY)
+    clock.advance(0.5)
+    driver.stop()
+    frozen = driver.state()
+    clock.advance(1.0)
+    later = driver.state()
+    assert later.motion is Motion.STOPPED
+    np.testing.assert_array_equal(later.joint_positions, frozen.joint_positions)
+    assert later.progress == pytest.approx(0.5)
+
+
+def test_watchdog_stops_when_feeding_stops(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0], watchdog=0.2)
+    driver.execute(TRAJECTORY)
+    for _ in range(6):  # fed every 0.1 s up to t = 0.6 s
+        clock.advance(0.1)
+        driver.feed()
+        assert driver.state().motion is Motion.EXECUTING
+    clock.advance(1.0)  # no feed: the deadline was t = 0.8 s
+    state = driver.state()
+    assert state.motion is Motion.WATCHDOG
+    assert state.progress == pytest.approx(0.8)
+    _at_sample(driver, 32)
+    driver.feed()  # too late: a new execute() is needed
+    clock.advance(0.1)
+    assert driver.state().motion is Motion.WATCHDOG
+
+
+def test_disconnect_stops_motion(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    driver.execute(TRAJECTORY)
+    clock.advance(0.25)
+    driver.disconnect()
+    assert not driver.connected
+    with pytest.raises(NotConnected):
+        driver.state()
+    clock.advance(1.0)
+    driver.connect()
+    state = driver.state()
+    assert state.motion is Motion.STOPPED
+    assert state.progress == pytest.approx(0.25)
+
+
+def test_retarget_joins_the_new_trajectory_at_the_current_progress(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    driver.execute(TRAJECTORY)
+    clock.advance(1.0)
+    shifted = POSES.copy()
+    shifted[:, 1] += 0.01  # the engine moved the trajectory 1 cm sideways
+    report = driver.execute(ToolTrajectory(T, shifted))
+    assert report.feasible
+    clock.advance(0.75)  # well after the blend
+    state = driver.state()
+    assert state.progress == pytest.approx(1.75)
+    assert state.sample_index == 70
+    pos, ang = pose_errors(state.tool_pose, shifted[70])
+    assert pos <= POS_TOL and ang <= ANG_TOL
+
+
+def test_a_new_trajectory_after_finishing_starts_from_its_beginning(backend: str) -> None:
+    driver, clock = connected_driver(backend, ARM, Q[0])
+    driver.execute(TRAJECTORY)
+    clock.advance(3.0)
+    assert driver.state().motion is Motion.FINISHED
+    back = ToolTrajectory(T, POSES[::-1].copy())
+    driver.execute(back)
+    assert driver.state().progress == pytest.approx(0.0)
+
+
+def test_unknown_backend_lists_the_known_ones() -> None:
+    with pytest.raises(UnknownBackend, match=r"'kuka'.*mock, sim"):
+        make_driver("kuka")
+
+
+def test_backends_are_registered_once() -> None:
+    with pytest.raises(ValueError, match="already registered"):
+        register_backend("sim", lambda config: make_driver("mock", config))
+
+
+def test_advance_needs_a_manual_clock() -> None:
+    from shared.robot import DriverError, SimDriver
+
+    driver = SimDriver(DriverConfig(arm=ARM, clock=lambda: 12.0))
+    driver.connect()
+    with pytest.raises(DriverError, match="ManualClock"):
+        driver.advance(0.1)
+    manual = SimDriver(DriverConfig(arm=ARM, clock=ManualClock()))
+    manual.connect()
+    assert manual.advance(0.25).time == 0.25

@@ -1,0 +1,50 @@
+"""The simulated driver used from two threads, as the robot service will use it."""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+import numpy as np
+from robot_testkit import smooth_joints
+
+from shared.robot import DriverConfig, DriverError, Motion, SimDriver, ToolTrajectory, load_arm
+
+ARM = load_arm()
+
+
+def _wait_for(condition: Callable[[], bool], timeout: float = 10.0) -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, "condition not met before the deadline"
+        time.sleep(0.001)
+
+
+def test_stop_during_planning_wins_and_state_keeps_answering() -> None:
+    t, q = smooth_joints(3000, 30.0)  # long enough that IK takes a while
+    trajectory = ToolTrajectory(t, ARM.fk_many(q))
+    driver = SimDriver(DriverConfig(arm=ARM, q_initial=q[0], watchdog_timeout=None))
+    driver.connect()
+    outcome: list[BaseException | None] = []
+
+    def command() -> None:
+        try:
+            driver.execute(trajectory)
+            outcome.append(None)
+        except BaseException as exc:
+            outcome.append(exc)
+
+    worker = threading.Thread(target=command)
+    worker.start()
+    _wait_for(lambda: driver.planning)
+    # While IK runs, state() is served (the lock is not held during the solve).
+    state = driver.state()
+    np.testing.assert_allclose(state.joint_positions, q[0])
+    driver.stop()
+    worker.join(timeout=30.0)
+    assert not worker.is_alive()
+    assert len(outcome) == 1 and isinstance(outcome[0], DriverError)
+    assert "superseded" in str(outcome[0])
+    assert driver.state().motion is Motion.IDLE
+    assert not driver.planning
