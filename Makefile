@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test unit lint types bench lock clean
+.PHONY: help venv test unit lint types bench lock clean up down logs
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -35,6 +35,16 @@ lint: $(STAMP) ## ruff
 
 types: $(STAMP) ## mypy (strict)
 	$(BIN)/mypy
+
+up: $(STAMP) ## Start hub, demostore and engine (deploy/services.yaml); Ctrl-C stops them
+	$(BIN)/python -m services.launcher
+
+down: $(STAMP) ## Stop a `make up` running in the background (pid in recordings/launcher.pid)
+	$(BIN)/python -m services.launcher --down
+
+logs: ## Follow the log of the running (or last) `make up` (recordings/up.log)
+	@test -f recordings/up.log || { echo "no recordings/up.log: run make up first"; exit 1; }
+	tail -n 100 -f recordings/up.log
 
 bench: $(STAMP) ## Benchmarks: prints a table and writes recordings/bench/*.json
 	$(BIN)/python -m bench

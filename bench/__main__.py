@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from bench import defaults, engine
+from shared.robot import bench as robot_bench
 
 #: name → (title, run(args) → rows)
 SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any]]]]] = {
@@ -25,6 +26,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "defaults": (
         "one parameter varied from the defaults, n = 300, 15 cm / 90° target move",
         lambda a: defaults.run(),
+    ),
+    "robot_ik": (
+        "inverse kinematics of a 1,000-sample trajectory on the bundled arm",
+        lambda a: [robot_bench.run()],
     ),
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",

@@ -80,7 +80,7 @@ def obstacle_rows() -> list[dict[str, Any]]:
     rows = []
     for law in ("paper", "shifted"):
         for k in (0.002, 0.02, 0.2):
-            params = EngineParams(k_collision=k, collision_law=law)  # type: ignore[arg-type]
+            params = EngineParams(k_collision=k, collision_law=law)
             sim = _run(params, scene, demo)
             st = sim.stats()
             rows.append(

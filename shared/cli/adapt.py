@@ -11,6 +11,7 @@ import math
 import sys
 from pathlib import Path
 
+from shared.engine.adapt import adapt
 from shared.engine.errors import (
     EngineError,
     InvalidDemonstration,
@@ -92,7 +93,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--dmax",
         type=_positive_float,
         metavar="M",
-        help="link range d_max [m] (default: twice the largest reference radius)",
+        help="link range d_max [m] (default: 2·s_max, twice the largest bounding-sphere diameter)",
     )
     parser.add_argument(
         "--law",
@@ -110,6 +111,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         type=_non_negative_float,
         metavar="E",
         help=f"stop when the kinetic energy is below E [J] (default: {_DEFAULTS.eps:g})",
+    )
+    parser.add_argument(
+        "--method",
+        choices=("simulate", "solve"),
+        help="simulate: the paper's RK4 particle simulation; solve: the same rest state by "
+        "Newton's method, in milliseconds (default: solve for the linear law, simulate for the "
+        "paper's law, which only the simulation supports)",
     )
 
 
@@ -156,11 +164,10 @@ def _check_output(output: str) -> None:
 
 
 def _adapt(args: argparse.Namespace, demo: Demonstration, scene: Scene) -> AdaptationResult:
-    # Imported here so that the other commands and --help work while the engine is unavailable.
-    from shared.engine.adapt import adapt
-
+    params = _params(args)
+    method = args.method or ("solve" if params.law == "linear" else "simulate")
     try:
-        return adapt(demo, scene, _params(args))
+        return adapt(demo, scene, params, method=method)
     except UnknownReference as exc:
         index = list(scene.references).index(exc.ref_id) if exc.ref_id in scene.references else None
         field = "references" if index is None else f"references[{index}].id"

@@ -32,7 +32,17 @@ class Command:
 
 
 #: Modules defining a ``COMMAND``, in the order ``pbd --help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = ("shared.cli.adapt",)
+COMMAND_MODULES: tuple[str, ...] = (
+    "shared.cli.adapt",
+    "shared.cli.eval",
+    "shared.cli.scene",
+    "shared.cli.demo",
+    "shared.cli.engine",
+    "shared.cli.watch",
+    "shared.cli.status",
+    "shared.cli.perceive",
+    "shared.cli.calibrate",
+)
 
 
 def load_commands(modules: Sequence[str] = COMMAND_MODULES) -> list[Command]:

@@ -186,7 +186,9 @@ class EngineStatus:
 
     ``state`` is one of ``"idle"`` (no demonstration), ``"ready"`` (loaded, no scene),
     ``"adapting"``, ``"converged"`` or ``"error"``; ``errors`` counts refused inputs by kind
-    (e.g. ``{"decode": 2, "unknown_reference": 1}``).
+    (e.g. ``{"decode": 2, "unknown_reference": 1}``). ``scenes_received`` counts the scene updates
+    that arrived and ``scenes_applied`` those the engine adapted to: latest wins, so a burst of
+    updates is applied only in part, the newest one always.
     """
 
     SCHEMA: ClassVar[str] = "pbd.engine_status/1"
@@ -199,6 +201,9 @@ class EngineStatus:
     source_time: float  # [s] Unix time of this status
     demo_name: str | None = None
     errors: Mapping[str, int] = field(default_factory=dict)
+    scene_seq: int | None = None  # SceneUpdate.seq of the scene being adapted to, None: none yet
+    scenes_received: int = 0
+    scenes_applied: int = 0
 
     def __post_init__(self) -> None:
         if self.state not in self.STATES:
@@ -213,6 +218,10 @@ class EngineStatus:
         for key, count in dict(self.errors).items():
             counts[f.text(key, "errors key")] = f.integer(count, f"errors[{key!r}]")
         _set(self, "errors", counts)
+        if self.scene_seq is not None:
+            _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
+        _set(self, "scenes_received", f.integer(self.scenes_received, "scenes_received"))
+        _set(self, "scenes_applied", f.integer(self.scenes_applied, "scenes_applied"))
 
 
 @dataclass(frozen=True, eq=False)

@@ -18,6 +18,7 @@ import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, cast
 
 import zenoh
 
@@ -173,3 +174,12 @@ def open_unless_stopped(config: zenoh.Config, stop: threading.Event) -> zenoh.Se
     if failed:
         raise failed[0]
     return opened[0]
+
+
+def has_subscribers(publisher: zenoh.Publisher) -> bool:
+    """Whether a subscriber matching ``publisher``'s key is routed to it now.
+
+    ``bool(publisher.matching_status)`` is always True: the flag is its ``matching`` attribute
+    (the 1.10 type stubs call the status a bool).
+    """
+    return bool(cast(Any, publisher.matching_status).matching)

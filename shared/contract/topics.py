@@ -6,9 +6,10 @@ argument. The tree (docs/messages.md lists who publishes and who subscribes)::
 
     <prefix>/scene/update                  SceneUpdate          publish
     <prefix>/perception/references         ReferencePoses       publish
-    <prefix>/engine/trajectory             AdaptedTrajectory    publish
-    <prefix>/engine/status                 EngineStatus         publish
+    <prefix>/engine/trajectory             AdaptedTrajectory    publish, and queryable (latest)
+    <prefix>/engine/status                 EngineStatus         publish, and queryable (latest)
     <prefix>/engine/control/load           DemoRef → DemoRef    queryable
+    <prefix>/engine/scene                  → SceneUpdate        queryable (the current scene)
     <prefix>/demostore/{put,get,list,delete}                    queryables
     <prefix>/robot/state                   RobotState           publish
     <prefix>/robot/command                 RobotCommand         publish
@@ -68,6 +69,10 @@ class Topics:
     def engine_load(self) -> str:
         """Queryable of the engine: load a stored demonstration."""
         return self._key("engine", "control", "load")
+
+    def engine_scene(self) -> str:
+        """Queryable of the engine: the scene it adapts to now (for ``pbd scene move``)."""
+        return self._key("engine", "scene")
 
     def demostore(self, op: str) -> str:
         """Queryable of the demostore for operation ``op`` (one of :data:`DEMOSTORE_OPS`)."""

@@ -55,6 +55,7 @@ class ParticleSimulation:
         self._accel: tuple[Array, Array] | None = None
         self._residual = np.inf
         self._distance = np.inf
+        self._at_rest = False
         self.steps_since_change = 0
         self.total_steps = 0
         self.missing_references: tuple[str, ...] = ()
@@ -90,6 +91,7 @@ class ParticleSimulation:
         self._accel = None
         self._residual = np.inf
         self._distance = np.inf
+        self._at_rest = False
         self.steps_since_change = 0
         self._seconds = 0.0
 
@@ -120,7 +122,17 @@ class ParticleSimulation:
 
     # -- dynamics ----------------------------------------------------------------------------
 
-    def _forces(self, s: State) -> tuple[Array, Array]:
+    @property
+    def slot_poses(self) -> Array:
+        """(m, 7) current poses of the reference slots (references, then the robot start)."""
+        return self._slot_poses
+
+    @property
+    def obstacles(self) -> Obstacles:
+        """The obstacles of the current scene."""
+        return self._obstacles
+
+    def forces(self, s: State) -> tuple[Array, Array]:
         """Conservative forces and torques (no damping) at state ``s``."""
         F, tau = self._link_forces(s.p, s.q, self._slot_poses)
         return F + obstacle_forces(
@@ -129,7 +141,7 @@ class ParticleSimulation:
 
     def _dynamics(self, s: State) -> tuple[Array, Array]:
         """Accelerations with viscous damping opposing the velocities (III-B, sign as intended)."""
-        F, tau = self._forces(s)
+        F, tau = self.forces(s)
         c = self.damping
         return F - c * s.v, tau - c * s.w
 
@@ -139,9 +151,29 @@ class ParticleSimulation:
         if self._accel is None:
             self._accel = self._dynamics(self.state)
         self.state = rk4_step(self.state, self.dt, self._dynamics, self._accel)
-        F, tau = self._forces(self.state)
+        F, tau = self.forces(self.state)
         c = self.damping
         self._accel = (F - c * self.state.v, tau - c * self.state.w)
+        self._update_residuals(F, tau)
+        self.steps_since_change += 1
+        self.total_steps += 1
+        self._seconds += time.perf_counter() - t0
+
+    def set_rest_state(self, p: Array, q: Array) -> None:
+        """Put the particles at rest at positions ``p`` (n, 3) and orientations ``q`` (n, 4).
+
+        This is how a direct solver (:mod:`shared.engine.equilibrium`) hands its equilibrium
+        back: the stop test then judges that state, and stepping continues online from it.
+        """
+        zeros = np.zeros_like(p)
+        self.state = State(p=p, q=q, v=zeros, w=zeros.copy())
+        F, tau = self.forces(self.state)
+        self._accel = (F, tau)
+        self._update_residuals(F, tau)
+        self._at_rest = True
+
+    def _update_residuals(self, F: Array, tau: Array) -> None:
+        """The stop test's residual and distance, from the forces at the current state."""
         self._residual = float(
             max(np.max(np.linalg.norm(F, axis=1)), np.max(np.linalg.norm(tau, axis=1)))
         )
@@ -153,9 +185,6 @@ class ParticleSimulation:
                 np.linalg.norm(tau) / max(self.spectrum.rot_min, floor),
             )
         )
-        self.steps_since_change += 1
-        self.total_steps += 1
-        self._seconds += time.perf_counter() - t0
 
     @property
     def energy(self) -> float:
@@ -177,12 +206,13 @@ class ParticleSimulation:
         """The stop criterion: E < ε (III-D) *and* distance to equilibrium < tol, after a step.
 
         Right after a scene change every velocity is zero, so E = 0 < ε although nothing has
-        moved yet; the residual test (and requiring one step) keeps that from counting. The energy
+        moved yet; the residual test, and requiring one step (or a rest state handed over by
+        :meth:`set_rest_state`), keeps that from counting. The energy
         alone is also a poor test later on: a long chain's slowest mode creeps with little kinetic
         energy while still far from rest (docs/algorithm.md, "Stopping").
         """
         return (
-            self.steps_since_change > 0
+            (self.steps_since_change > 0 or self._at_rest)
             and self.energy < self.params.eps
             and self._distance < self.params.tol
         )

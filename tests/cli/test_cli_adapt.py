@@ -79,7 +79,8 @@ def test_missing_scene_reference_warns_once_per_reference(
 def test_not_converged_warns_and_still_writes(
     files: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["adapt", "demo.json", "--scene", "scene.json", "--max-steps", "1"]) == 0
+    argv = ["adapt", "demo.json", "--scene", "scene.json", "--method", "simulate"]
+    assert main([*argv, "--max-steps", "1"]) == 0
     out, err = capsys.readouterr()
     lines = err.splitlines()
     assert len(lines) == 1

@@ -188,8 +188,10 @@ def test_unwritable_output(capsys: pytest.CaptureFixture[str]) -> None:
     assert line == "no/such/dir/out.json: file: cannot write: no directory 'no/such/dir'"
 
 
-def _raising(exc: Exception) -> Callable[[Demonstration, Scene, EngineParams | None], Any]:
-    def fake(demo: Demonstration, scene: Scene, params: EngineParams | None = None) -> Any:
+def _raising(exc: Exception) -> Callable[..., Any]:
+    def fake(
+        demo: Demonstration, scene: Scene, params: EngineParams | None = None, method: str = ""
+    ) -> Any:
         raise exc
 
     return fake
@@ -209,8 +211,9 @@ def test_engine_errors_name_the_file(
     exc: Exception,
     expected: str,
 ) -> None:
-    # The module, not the package attribute: shared.engine re-exports the function by that name.
-    adapt_module = importlib.import_module("shared.engine.adapt")
+    # The engine raises these only for inputs the readers already refuse, so the command's own
+    # reference to the engine is replaced to check how it reports them.
+    adapt_module = importlib.import_module("shared.cli.adapt")
     monkeypatch.setattr(adapt_module, "adapt", _raising(exc))
     assert _fails(ADAPT, capsys).startswith(expected)
 

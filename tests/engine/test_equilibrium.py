@@ -233,7 +233,7 @@ def test_newton_matrices_are_the_derivatives_of_torque_and_force() -> None:
     assert np.max(np.abs(hessians[0] - fd[0])) < 1e-8
     assert np.max(np.abs(hessians[1] - fd[1])) < 1e-6 * np.max(np.abs(hessians[1]))
     # The solver's forces are the simulation's forces.
-    F_sim, tau_sim = sim._forces(State(p=p, q=q, v=0 * p, w=0 * p))
+    F_sim, tau_sim = sim.forces(State(p=p, q=q, v=0 * p, w=0 * p))
     assert np.max(np.abs(F_sim - force(p))) < 1e-14
     assert np.max(np.abs(tau_sim - torque(q))) < 1e-14
 

@@ -1,0 +1,1 @@
+"""The engine service: adapts a stored demonstration to the scene, online, over Zenoh."""

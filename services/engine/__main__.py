@@ -1,0 +1,95 @@
+"""``python -m services.engine [--connect ENDPOINT] [--mode simulate|solve] [--max-rate HZ]``."""
+
+from __future__ import annotations
+
+import argparse
+
+import zenoh
+
+from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.topics import DEFAULT_PREFIX
+from shared.engine.errors import InvalidParameters
+from shared.engine.params import FORCE_LAWS, EngineParams
+
+from .config import EngineConfig
+from .core import MODES
+from .service import log, run
+
+
+def parse_args(argv: list[str] | None = None) -> EngineConfig:
+    """The engine's configuration from the command line."""
+    defaults = EngineConfig()
+    parser = argparse.ArgumentParser(
+        prog="python -m services.engine",
+        description="Adapt the loaded demonstration to the newest scene, online, over Zenoh.",
+    )
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="hub endpoint (repeatable); default from deploy/zenoh/client.json5: "
+        "tcp/127.0.0.1:7447",
+    )
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="give up if the hub is not reachable within this time (default: wait forever)",
+    )
+    parser.add_argument(
+        "--mode",
+        choices=MODES,
+        default=defaults.mode,
+        help="simulate: RK4 steps, online (default); solve: jump to the equilibrium by Newton's "
+        "method after each scene change (linear law only)",
+    )
+    parser.add_argument(
+        "--max-rate",
+        type=float,
+        default=defaults.max_rate_hz,
+        metavar="HZ",
+        help=f"most trajectory publications per second (default {defaults.max_rate_hz:g}; "
+        "0: no limit)",
+    )
+    parser.add_argument("--law", choices=FORCE_LAWS, help="force law of the links")
+    parser.add_argument("--max-steps", type=int, help="step budget per scene")
+    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    args = parser.parse_args(argv)
+    configure_logging(args.log_level)
+    options = {"law": args.law, "max_steps": args.max_steps}
+    try:
+        params = EngineParams(**{k: v for k, v in options.items() if v is not None})
+    except InvalidParameters as exc:
+        parser.error(str(exc))
+    return EngineConfig(
+        connect=tuple(args.connect),
+        prefix=args.prefix,
+        connect_timeout_s=args.connect_timeout,
+        mode=args.mode,
+        max_rate_hz=args.max_rate,
+        params=params,
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the engine until SIGINT or SIGTERM; returns the exit status."""
+    config = parse_args(argv)
+    zenoh.init_log_from_env_or("error")
+    stop = stop_on_signals(log)
+    log.info("starting engine: %s", config)
+    try:
+        run(config, stop)
+    except InvalidParameters as exc:  # e.g. --mode solve with the paper's law
+        log.error("engine failed: %s", exc)
+        return 2
+    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout: one line, no traceback
+        log.error("engine failed: %s", str(exc).split(" at /")[0])
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,37 @@
+"""The engine service's configuration, parsed once in ``__main__`` and passed down."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from shared.contract.topics import DEFAULT_PREFIX
+from shared.engine.params import EngineParams
+
+from .core import Mode
+
+
+@dataclass(frozen=True)
+class EngineConfig:
+    """How the engine service runs.
+
+    Attributes:
+        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
+        prefix: topic prefix of the system.
+        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        mode: ``simulate`` (RK4 steps, online) or ``solve`` (jump to the equilibrium).
+        max_rate_hz: most trajectory publications per second [Hz]; ≤ 0: no limit.
+        heartbeat_s: status period while nothing changes [s].
+        chunk_s: simulation time slice between looks at the scene slot [s of CPU].
+        query_timeout_s: how long a demostore query may take [s].
+        params: the particle simulation's parameters.
+    """
+
+    connect: tuple[str, ...] = ()
+    prefix: str = DEFAULT_PREFIX
+    connect_timeout_s: float | None = None
+    mode: Mode = "simulate"
+    max_rate_hz: float = 30.0
+    heartbeat_s: float = 1.0
+    chunk_s: float = 0.02
+    query_timeout_s: float = 5.0
+    params: EngineParams = field(default_factory=EngineParams)

@@ -1,0 +1,286 @@
+"""The engine's Zenoh adapter: a latest-wins scene slot, a simulation worker, a control worker.
+
+Threads and why:
+- the scene subscriber's callback only copies the payload into a :class:`LatestSlot`; decoding
+  and applying happen on the worker, so a burst of updates costs the callback nothing and the
+  worker always picks up the newest scene;
+- the **worker** applies scenes, steps the simulation in short chunks (``chunk_s``) and publishes
+  the trajectory at most ``max_rate_hz`` times a second, always including the converged one;
+- the **control** worker answers ``load`` queries: it queries the demostore, which must not
+  happen on a queryable's callback thread (the next query would time out meanwhile);
+- the ``scene``, ``trajectory`` and ``status`` queryables answer at once from the core, under
+  the lock.
+One lock guards the :class:`EngineCore`; the worker holds it for one chunk at a time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import queue
+import threading
+import time
+from collections.abc import Callable
+
+import zenoh
+
+from shared.contract.codec import DecodeError, Message, decode, encode
+from shared.contract.demostore_api import DemoRef
+from shared.contract.messages import DemonstrationMsg, ErrorReply
+from shared.contract.session import (
+    RemoteError,
+    ServiceUnavailable,
+    load_config,
+    open_unless_stopped,
+    query,
+)
+from shared.contract.topics import Topics
+from shared.engine.errors import EngineError
+
+from .config import EngineConfig
+from .core import EngineCore, SceneOutcome
+from .latest import LatestSlot, RateLimiter
+
+log = logging.getLogger("services.engine")
+
+
+class _Throttle:
+    """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
+    rate, and the same complaint 30 times a second would drown the log."""
+
+    def __init__(self, period_s: float = 5.0) -> None:
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+
+    def warn(self, kind: str, message: str) -> None:
+        now = time.monotonic()
+        if now - self._last.get(kind, -float("inf")) >= self.period_s:
+            self._last[kind] = now
+            log.warning("%s", message)
+
+
+def _reply(query_: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
+    try:
+        with query_:  # leaving the block finalises the query for the querier
+            if ok:
+                query_.reply(key, payload)
+            else:
+                query_.reply_err(payload)
+    except Exception as exc:  # the querier gave up, or the session is closing
+        log.warning("could not reply on %s: %s", key, exc)
+
+
+def _error(code: str, message: str) -> bytes:
+    return encode(ErrorReply(code, " ".join(message.split())[:1000]))
+
+
+class EngineService:
+    """Wires an :class:`EngineCore` to a session; :meth:`start`, then :meth:`shutdown`."""
+
+    def __init__(self, core: EngineCore, session: zenoh.Session, config: EngineConfig) -> None:
+        self.core = core
+        self.session = session
+        self.config = config
+        self.topics = Topics(config.prefix)
+        self.lock = threading.Lock()
+        self.scenes: LatestSlot[bytes] = LatestSlot()
+        self.loads: queue.Queue[tuple[zenoh.Query, bytes] | None] = queue.Queue(16)
+        self._stop = threading.Event()
+        self._throttle = _Throttle()
+        self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
+        self._worker = threading.Thread(target=self._work, name="engine-worker")
+        # A daemon: a demostore query may take query_timeout_s, longer than a stop may.
+        self._controller = threading.Thread(
+            target=self._control, name="engine-control", daemon=True
+        )
+        self._traj_pub = session.declare_publisher(self.topics.adapted_trajectory())
+        self._status_pub = session.declare_publisher(self.topics.engine_status())
+
+    def start(self) -> None:
+        """Declare the subscriber and queryables and start the workers."""
+        t = self.topics
+        self.session.declare_subscriber(t.scene_update(), self._on_scene)
+        self.session.declare_queryable(t.engine_load(), self._on_load)
+        # Late joiners: the current scene, and the current trajectory and status on the keys
+        # they are published on.
+        answers: list[tuple[str, Callable[[], Message | None]]] = [
+            (t.engine_scene(), self.core.current_scene),
+            (t.adapted_trajectory(), lambda: self.core.trajectory(time.time())),
+            (t.engine_status(), lambda: self.core.status(time.time())),
+        ]
+        for key, build in answers:
+            self.session.declare_queryable(key, self._answer(key, build))
+        self._worker.start()
+        self._controller.start()
+
+    def shutdown(self) -> None:
+        """Stop the workers (the caller closes the session afterwards)."""
+        self._stop.set()
+        self.scenes.wake()
+        # A full queue: the control worker sees _stop after its current request.
+        with contextlib.suppress(queue.Full):
+            self.loads.put_nowait(None)
+        if self._worker.is_alive():
+            self._worker.join()
+        if self._controller.is_alive():
+            self._controller.join(0.5)
+
+    # -- callbacks (Zenoh threads: return quickly) -------------------------------------------
+
+    def _on_scene(self, sample: zenoh.Sample) -> None:
+        self.scenes.put(sample.payload.to_bytes())
+
+    def _on_load(self, query_: zenoh.Query) -> None:
+        payload = query_.payload.to_bytes() if query_.payload is not None else b""
+        try:
+            self.loads.put_nowait((query_, payload))
+        except queue.Full:
+            _reply(query_, "", False, _error("busy", "load: too many requests, retry later"))
+
+    def _answer(
+        self, key: str, build: Callable[[], Message | None]
+    ) -> Callable[[zenoh.Query], None]:
+        def on_query(query_: zenoh.Query) -> None:
+            with self.lock:
+                msg = build()
+            if msg is None:
+                what = "no demonstration loaded" if self.core.demo_name is None else "no scene yet"
+                _reply(query_, key, False, _error("not_found", f"{key}: {what}"))
+            else:
+                _reply(query_, key, True, encode(msg))
+
+        return on_query
+
+    # -- the simulation worker ---------------------------------------------------------------
+
+    def _work(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._work_until_stopped()
+            except Exception:  # a bug: say so, count it, keep serving
+                log.exception("engine worker failed; restarting it")
+                with self.lock:
+                    self.core.count("internal")
+                self._stop.wait(1.0)
+
+    def _work_until_stopped(self) -> None:
+        limiter = RateLimiter(self.config.max_rate_hz)
+        published = -1  # core revision last published
+        last_status = -float("inf")
+        while not self._stop.is_set():
+            taken = self.scenes.take()
+            if taken is not None:
+                with self.lock:
+                    outcome = self.core.handle_scene(*taken)
+                self._log_scene(outcome)
+            with self.lock:
+                if self.core.needs_work:
+                    self.core.advance(self.config.chunk_s)
+                busy = self.core.needs_work
+                revision = self.core.revision
+            now = time.monotonic()
+            if revision != published and limiter.wait_s(now) == 0.0:
+                self._publish()
+                limiter.mark(now)
+                published = revision
+                last_status = now
+            elif now - last_status >= self.config.heartbeat_s:
+                self._publish(status_only=True)
+                last_status = now
+            if not busy:
+                pending = revision != published
+                next_status = last_status + self.config.heartbeat_s - now
+                self.scenes.wait(limiter.wait_s(now) if pending else max(next_status, 0.0))
+
+    def _publish(self, status_only: bool = False) -> None:
+        now = time.time()
+        with self.lock:
+            status = self.core.status(now)
+            traj = None if status_only else self.core.trajectory(now)
+        if traj is not None:
+            self._traj_pub.put(encode(traj))
+        self._status_pub.put(encode(status))
+        if (
+            traj is not None
+            and traj.converged
+            and self._logged != (traj.scene_seq, traj.source_time)
+        ):
+            self._logged = (traj.scene_seq, traj.source_time)  # once per scene
+            log.info(
+                "scene %d converged after %d steps, %.0f ms after it was observed",
+                traj.scene_seq,
+                traj.iteration,
+                (now - traj.source_time) * 1000.0,
+            )
+
+    def _log_scene(self, outcome: SceneOutcome) -> None:
+        if outcome.error is not None:
+            self._throttle.warn("scene-error", f"scene refused: {outcome.error}")
+        elif outcome.warning is not None:
+            self._throttle.warn("scene-warning", outcome.warning)
+
+    # -- the control worker ------------------------------------------------------------------
+
+    def _control(self) -> None:
+        while not self._stop.is_set() and (item := self.loads.get()) is not None:
+            query_, payload = item
+            try:
+                ok, reply = self._load(payload)
+            except Exception as exc:  # a bug, or the session closing under us
+                log.exception("load failed")
+                ok, reply = False, _error("internal", f"load: {type(exc).__name__}: {exc}")
+            _reply(query_, self.topics.engine_load(), ok, reply)
+
+    def _load(self, payload: bytes) -> tuple[bool, bytes]:
+        """Fetch a demonstration from the demostore and load it; ``(ok, reply payload)``."""
+        try:
+            ref = decode(payload, DemoRef)
+        except DecodeError as exc:
+            return self._refuse_load("bad_request", "bad_request", f"load: {exc}")
+        try:
+            raw = query(
+                self.session, self.topics.demostore("get"), encode(ref), self.config.query_timeout_s
+            )
+            demo = decode(raw, DemonstrationMsg)
+        except RemoteError as exc:
+            kind = "unknown_demo" if exc.code == "not_found" else "demostore"
+            return self._refuse_load(kind, exc.code, f"load: {exc.message}")
+        except (ServiceUnavailable, DecodeError) as exc:
+            return self._refuse_load("demostore", "busy", f"load: demostore: {exc}")
+        try:
+            with self.lock:
+                self.core.load(demo)
+        except EngineError as exc:
+            return self._refuse_load("invalid_demo", "bad_request", f"load {ref.name!r}: {exc}")
+        log.info("loaded %r version %d (%d samples)", demo.name, demo.version, demo.times.size)
+        self.scenes.wake()  # publish the new status now
+        return True, encode(DemoRef(demo.name, demo.version or None))
+
+    def _refuse_load(self, kind: str, code: str, message: str) -> tuple[bool, bytes]:
+        with self.lock:
+            self.core.count(kind)
+        log.warning("%s", message)
+        return False, _error(code, message)
+
+
+def run(config: EngineConfig, stop: threading.Event) -> None:
+    """Serve the engine over Zenoh until ``stop`` is set."""
+    core = EngineCore(config.params, config.mode)
+    zconf = load_config(
+        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
+    )
+    log.info("engine (%s mode) waiting for the hub", config.mode)
+    session = open_unless_stopped(zconf, stop)
+    if session is None:
+        return
+    with session:
+        service = EngineService(core, session, config)
+        service.start()
+        try:
+            # Declared last: whoever sees the token can query and publish to the engine at once.
+            with session.liveliness().declare_token(service.topics.alive("engine")):
+                log.info("engine ready")
+                stop.wait()
+        finally:
+            service.shutdown()
+    log.info("engine stopped")

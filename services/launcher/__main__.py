@@ -1,0 +1,119 @@
+"""``python -m services.launcher [--endpoint E] [--recordings DIR]`` (``make up``), ``--down``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+import psutil
+import zenoh
+
+from shared.cli.registry import load_commands
+
+from .launcher import LaunchConfig, run
+from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
+from .procs import Output
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
+    """The launcher's configuration, and whether to stop a running one instead (``--down``)."""
+    defaults = LaunchConfig()
+    parser = argparse.ArgumentParser(
+        prog="python -m services.launcher",
+        description="Start the hub and the services of deploy/services.yaml; Ctrl-C stops them.",
+    )
+    parser.add_argument("--endpoint", default=defaults.endpoint, help="the hub's endpoint")
+    parser.add_argument(
+        "--recordings",
+        type=Path,
+        default=defaults.recordings,
+        help="directory of the store, up.log and launcher.pid (default: recordings)",
+    )
+    parser.add_argument("--manifest", type=Path, default=DEFAULT_MANIFEST)
+    parser.add_argument(
+        "--stop-timeout",
+        type=float,
+        default=defaults.stop_timeout_s,
+        metavar="S",
+        help="seconds from SIGTERM to SIGKILL per service",
+    )
+    parser.add_argument("--down", action="store_true", help="stop the launcher running here")
+    args = parser.parse_args(argv)
+    config = LaunchConfig(
+        endpoint=args.endpoint,
+        recordings=args.recordings,
+        manifest=args.manifest,
+        stop_timeout_s=args.stop_timeout,
+    )
+    return config, args.down
+
+
+def _running_pid(pid_file: Path) -> int | None:
+    """The pid in ``pid_file`` if that process is alive."""
+    try:
+        pid = int(pid_file.read_text().strip())
+        os.kill(pid, 0)
+    except (OSError, ValueError):
+        return None
+    return pid
+
+
+def _alive(pid: int) -> bool:
+    try:
+        return bool(psutil.Process(pid).status() != psutil.STATUS_ZOMBIE)
+    except psutil.NoSuchProcess:
+        return False
+
+
+def down(config: LaunchConfig, timeout_s: float = 30.0) -> int:
+    """Send SIGTERM to the launcher of ``config.pid_file`` and wait until it is gone."""
+    pid = _running_pid(config.pid_file)
+    if pid is None:
+        print(f"launcher: nothing running ({config.pid_file} names no live process)")
+        return 0
+    os.kill(pid, signal.SIGTERM)
+    deadline = time.monotonic() + timeout_s
+    # The pid file goes first, the process a moment later (a zombie until its parent reaps it).
+    while _running_pid(config.pid_file) == pid or _alive(pid):
+        if time.monotonic() > deadline:
+            print(f"launcher: pid {pid} still running after {timeout_s} s", file=sys.stderr)
+            return 1
+        time.sleep(0.1)
+    print(f"launcher: stopped pid {pid}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``make up`` (or ``make down`` with ``--down``); returns the exit status."""
+    config, stop = parse_args(argv)
+    if stop:
+        return down(config)
+    try:
+        manifest = load_manifest(config.manifest)
+    except ManifestError as exc:
+        print(f"launcher: {exc}", file=sys.stderr)
+        return 2
+    wrong = problems(manifest, frozenset(c.name for c in load_commands()), config.prefix)
+    if wrong:
+        print(f"launcher: {config.manifest}: " + "; ".join(wrong), file=sys.stderr)
+        return 2
+    config.recordings.mkdir(parents=True, exist_ok=True)
+    other = _running_pid(config.pid_file)
+    if other is not None:
+        print(f"launcher: already running (pid {other}); stop it with make down", file=sys.stderr)
+        return 1
+    zenoh.init_log_from_env_or("error")
+    config.pid_file.write_text(f"{os.getpid()}\n")
+    try:
+        with config.log_file.open("w") as log:
+            return run(config, manifest, Output(sys.stdout, log))
+    finally:
+        config.pid_file.unlink(missing_ok=True)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,264 @@
+"""``pbd eval synthetic|rail``: the paper's Experiment 1 (Section IV-A) with baselines.
+
+Every ordered pair (input, output) of demonstrations: the output is adapted to the input's
+references and start pose and compared with the input's trajectory by MSD and R²
+(:mod:`shared.evaluation.protocol`). Results go to a folder (:mod:`shared.evaluation.report`);
+a progress bar goes to stderr, a short summary to stdout.
+
+Examples::
+
+    pbd eval synthetic --per-series 4 --seed 0 -o out/synthetic
+    pbd eval rail --data data/rail --task REACHING --within-user -o out/rail
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import platform
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+from shared.engine.errors import InvalidParameters
+from shared.engine.params import EngineParams
+from shared.evaluation.methods import (
+    METHOD_NAMES,
+    Method,
+    MethodOptions,
+    build_method,
+    default_engine_method,
+    engine_methods,
+)
+from shared.evaluation.progress import ProgressBar
+from shared.evaluation.protocol import Item, PairFilter, limit_per_group, pairs, run_protocol
+from shared.evaluation.report import write_report
+
+from .adapt import _positive_float, _positive_int
+from .console import UsageError, warn
+from .registry import Command
+
+_VERSIONED = ("numpy", "scipy", "movement_primitives", "matplotlib")
+
+
+def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
+    parser.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        default=default_output,
+        help=f"folder for the results (default: {default_output})",
+    )
+    parser.add_argument(
+        "--methods",
+        nargs="+",
+        choices=METHOD_NAMES,
+        default=list(METHOD_NAMES),
+        metavar="METHOD",
+        help=f"methods to compare, of {', '.join(METHOD_NAMES)} (default: all)",
+    )
+    parser.add_argument(
+        "--engine-method",
+        choices=("simulate", "solve"),
+        help="how the particle engine reaches equilibrium: the paper's RK4 simulation or the "
+        "direct solver (default: solve if this engine has it, else simulate)",
+    )
+    parser.add_argument(
+        "--across-groups",
+        action="store_true",
+        help="only pairs whose demonstrations are in different groups (no self-pairs)",
+    )
+    parser.add_argument(
+        "--dmax", type=_positive_float, metavar="M", help="link range d_max [m] (engine, laplacian)"
+    )
+    parser.add_argument(
+        "--max-steps",
+        type=_positive_int,
+        metavar="N",
+        help="step budget of the engine's simulation",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``pbd eval``: one sub-subcommand per data source."""
+    sub = parser.add_subparsers(
+        dest="source", metavar="SOURCE", required=True, parser_class=type(parser)
+    )
+    synthetic = sub.add_parser(
+        "synthetic",
+        help="the synthetic grasping series S1-S5 (shared.evaluation.synthetic)",
+        description="Experiment 1 on the synthetic series S1-S5; groups are the series.",
+    )
+    synthetic.add_argument(
+        "--per-series",
+        "--per-group",
+        dest="per_series",
+        type=_positive_int,
+        default=20,
+        metavar="N",
+        help="demonstrations per series (default: 20, as the paper)",
+    )
+    synthetic.add_argument(
+        "--seed", type=int, default=0, metavar="S", help="seed of the generator (default: 0)"
+    )
+    _common(synthetic, "eval-synthetic")
+    rail = sub.add_parser(
+        "rail",
+        help="a task of the RAIL benchmark (shared.evaluation.rail)",
+        description="Experiment 1 on RAIL demonstrations; groups are the object positions.",
+    )
+    rail.add_argument("--data", required=True, metavar="DIR", help="the RAIL folder")
+    rail.add_argument("--task", required=True, metavar="TASK", help="task folder, e.g. REACHING")
+    rail.add_argument(
+        "--within-user", action="store_true", help="only pairs of demonstrations by the same user"
+    )
+    rail.add_argument(
+        "--per-group",
+        type=_positive_int,
+        metavar="N",
+        help="first N demonstrations of each object position (default: all)",
+    )
+    rail.add_argument(
+        "--users", type=_positive_int, nargs="+", metavar="U", help="only these users' files"
+    )
+    rail.add_argument(
+        "--keep-repeats",
+        action="store_true",
+        help="keep samples repeating the previous pose (default: drop them, as the paper's "
+        "zero-distance filter, IV-A)",
+    )
+    _common(rail, "eval-rail")
+
+
+def _synthetic_items(args: argparse.Namespace) -> list[Item]:
+    from shared.evaluation.synthetic import SERIES, generate_series
+
+    return [Item(d, s) for s in SERIES for d in generate_series(s, args.per_series, args.seed)]
+
+
+def _rail_items(args: argparse.Namespace) -> list[Item]:
+    from shared.evaluation.rail import RailFormatError, load_task
+
+    data = Path(args.data)
+    if not data.is_dir():
+        raise UsageError(f"{args.data}: --data: no such directory")
+    if not (data / args.task).is_dir():
+        tasks = sorted(p.name for p in data.iterdir() if p.is_dir())
+        raise UsageError(f"{data / args.task}: --task: no such task (found: {', '.join(tasks)})")
+    try:
+        demos = load_task(data, args.task, drop_repeats=not args.keep_repeats)
+    except (FileNotFoundError, RailFormatError) as exc:
+        raise UsageError(str(exc)) from exc
+    if args.users:
+        demos = [d for d in demos if d.user in set(args.users)]
+        if not demos:
+            raise UsageError(f"--users: no demonstrations of users {args.users} in {args.task}")
+    items = [Item(d.demonstration, f"obj{d.group}", f"u{d.user}") for d in demos]
+    return limit_per_group(items, args.per_group)
+
+
+def _methods(args: argparse.Namespace) -> list[Method]:
+    engine_method = args.engine_method
+    if "particles" in args.methods and engine_method not in (None, *engine_methods()):
+        raise UsageError(
+            f"--engine-method: {engine_method!r} is not available in this engine "
+            f"(it has: {', '.join(engine_methods())})"
+        )
+    try:
+        options = {"d_max": args.dmax, "max_steps": args.max_steps}
+        params = EngineParams(**{k: v for k, v in options.items() if v is not None})
+    except InvalidParameters as exc:
+        raise UsageError(f"parameters: {exc}") from exc
+    chosen = MethodOptions(engine_params=params, engine_method=engine_method, d_max=args.dmax)
+    names = list(dict.fromkeys(args.methods))  # in the given order, each once
+    return [build_method(name, chosen) for name in names]
+
+
+def _prepare_output(output: str) -> Path:
+    folder = Path(output)
+    if folder.exists() and not folder.is_dir():
+        raise UsageError(f"{output}: -o: exists and is not a directory")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{output}: -o: cannot create the folder ({exc.strerror})") from exc
+    return folder
+
+
+def _versions() -> dict[str, str]:
+    out = {"python": platform.python_version()}
+    for name in _VERSIONED:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def _parameters(
+    args: argparse.Namespace, methods: list[Method], items: list[Item]
+) -> dict[str, Any]:
+    options = {k: v for k, v in vars(args).items() if k not in ("run", "command")}
+    return {
+        "options": options,
+        "started_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "engine_methods_available": list(engine_methods()),
+        "default_engine_method": default_engine_method(),
+        "methods": {m.name: m.parameters for m in methods},
+        "demonstrations": len(items),
+        "groups": {g: sum(1 for i in items if i.group == g) for g in _groups(items)},
+        "versions": _versions(),
+    }
+
+
+def _groups(items: list[Item]) -> list[str]:
+    return list(dict.fromkeys(item.group for item in items))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load, check options and output folder, run the protocol, write the folder, summarise."""
+    methods = _methods(args)
+    items = _synthetic_items(args) if args.source == "synthetic" else _rail_items(args)
+    pair_filter = PairFilter(
+        within_user=bool(getattr(args, "within_user", False)), across_groups=args.across_groups
+    )
+    if not pairs(items, pair_filter):
+        raise UsageError("no pairs to evaluate with these options")
+    folder = _prepare_output(args.output)
+    parameters = _parameters(args, methods, items)
+    t0 = time.perf_counter()
+    progress = None if args.quiet else ProgressBar()
+    results = run_protocol(items, methods, pair_filter, progress)
+    parameters["wall_seconds"] = time.perf_counter() - t0
+    summaries = write_report(folder, results, [m.name for m in methods], _groups(items), parameters)
+    for name, summary in summaries.items():
+        if summary["failed"]:
+            warn(f"{name}: {summary['failed']} of {summary['pairs']} cases failed (see pairs.csv)")
+        if summary["not_converged"]:
+            warn(f"{name}: {summary['not_converged']} adaptations did not converge")
+        print(_one_line(summary))
+    print(f"results in {folder}")
+    return 0
+
+
+def _one_line(summary: dict[str, object]) -> str:
+    def num(key: str, fmt: str) -> str:
+        value = summary[key]
+        return format(value, fmt) if isinstance(value, float | int) else "n/a"
+
+    return (
+        f"{summary['method']}: {summary['pairs']} cases, off-diagonal R² "
+        f"{num('off_diagonal_r2_min', '.3f')} to {num('off_diagonal_r2_max', '.3f')}, "
+        f"cells R² > 0.9: {num('share_cells_r2_above_0.9', '.0%')}, "
+        f"mean MSD {num('msd_mean', '.4g')} m, {num('seconds_mean', '.3g')} s per adaptation"
+    )
+
+
+COMMAND = Command(
+    name="eval",
+    help="the paper's Experiment 1 (cross-validation) with baselines",
+    configure=configure,
+    run=run,
+)

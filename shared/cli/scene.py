@@ -1,0 +1,152 @@
+"""``pbd scene show | set SCENE.json | move REF --xyz X Y Z [--rpy R P Y]``: the engine's scene.
+
+``set`` and ``move`` publish a ``SceneUpdate`` as an operator tool would, numbered one past the
+engine's current scene, and return once the engine reports that it adapts to it. ``move`` starts
+from the scene the engine holds (asked on its ``scene`` queryable), so the other references keep
+their current poses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+import zenoh
+from scipy.spatial.transform import Rotation
+
+from shared.contract.codec import encode
+from shared.contract.convert import scene_to_msg
+from shared.contract.messages import ReferenceEntry, SceneUpdate
+from shared.contract.session import has_subscribers, request
+from shared.contract.topics import Topics
+from shared.formats import FormatError, read_scene
+
+from . import hub
+from .console import UsageError, warn
+from .registry import Command
+
+# How often to ask the engine whether it applied the scene [s].
+_POLL_S = 0.02
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``pbd scene``."""
+    actions = parser.add_subparsers(
+        dest="action", metavar="ACTION", required=True, parser_class=type(parser)
+    )
+    show = actions.add_parser("show", help="print the scene the engine adapts to")
+    put = actions.add_parser("set", help="send a whole scene (a pbd.scene/1 file)")
+    put.add_argument("scene", metavar="SCENE", help="a pbd.scene/1 .json file")
+    move = actions.add_parser("move", help="move one reference; the others stay where they are")
+    move.add_argument("ref", metavar="REF", help="the reference's id, e.g. cup")
+    move.add_argument(
+        "--xyz", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"), help="position [m]"
+    )
+    move.add_argument(
+        "--rpy",
+        type=float,
+        nargs=3,
+        metavar=("R", "P", "Y"),
+        help="orientation: roll, pitch, yaw about the fixed x, y, z axes [deg] "
+        "(default: keep the current orientation)",
+    )
+    for sub in (show, put, move):
+        hub.add_arguments(sub)
+
+
+def _current(session: zenoh.Session, topics: Topics, timeout_s: float) -> SceneUpdate:
+    return request(session, topics.engine_scene(), None, SceneUpdate, timeout_s)
+
+
+def _publish(session: zenoh.Session, topics: Topics, msg: SceneUpdate, timeout_s: float) -> None:
+    """Publish ``msg`` and wait until the engine's scene is it (seq and time)."""
+    publisher = session.declare_publisher(topics.scene_update())
+    deadline = time.monotonic() + timeout_s
+    # A new publisher is routed to the engine's subscriber after ~0.2 s; before, a put is lost.
+    while not has_subscribers(publisher):
+        if time.monotonic() > deadline:
+            raise UsageError(
+                f"no engine subscribes to {topics.scene_update()} (is make up running?)"
+            )
+        time.sleep(_POLL_S)
+    publisher.put(encode(msg))
+    while True:
+        now = _current(session, topics, timeout_s)
+        if now.seq == msg.seq and now.source_time == msg.source_time:
+            return
+        if time.monotonic() > deadline:
+            raise UsageError(
+                f"the engine did not take scene {msg.seq} within {timeout_s} s "
+                "(pbd status shows what it refused)"
+            )
+        time.sleep(_POLL_S)
+
+
+def _show(current: SceneUpdate) -> None:
+    print(f"scene {current.seq}:")
+    for ref in current.references:
+        x, y, z = (float(v) for v in ref.pose[:3])
+        rpy = Rotation.from_quat(ref.pose[3:]).as_euler("xyz", degrees=True)
+        print(
+            f"  {ref.id:<12} xyz ({x:.4f}, {y:.4f}, {z:.4f}) m  "
+            f"rpy ({rpy[0]:.1f}, {rpy[1]:.1f}, {rpy[2]:.1f}) deg  radius {ref.radius} m"
+        )
+
+
+def _set(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
+    scene = read_scene(args.scene)
+    known = [r.id for r in current.references]
+    for index, ref_id in enumerate(scene.references):
+        if ref_id not in known:
+            raise FormatError(
+                args.scene, f"references[{index}].id", f"{ref_id!r} is not one of {known}"
+            )
+    for ref_id in known:
+        if ref_id not in scene.references:
+            warn(f"{args.scene}: references: no {ref_id!r}; it keeps its demonstrated pose")
+    return scene_to_msg(scene, time.time(), current.seq + 1)
+
+
+def _move(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
+    refs = {r.id: r for r in current.references}
+    if args.ref not in refs:
+        raise UsageError(f"REF: {args.ref!r} is not in the scene (known: {', '.join(refs)})")
+    old = refs[args.ref]
+    if args.rpy is None:
+        quat = old.pose[3:]
+    else:
+        quat = Rotation.from_euler("xyz", args.rpy, degrees=True).as_quat()
+    if not np.all(np.isfinite(args.xyz)):
+        raise UsageError("--xyz: numbers must be finite")
+    refs[args.ref] = ReferenceEntry(old.id, np.concatenate((args.xyz, quat)), old.radius)
+    return SceneUpdate(
+        references=tuple(refs.values()),
+        source_time=time.time(),
+        seq=current.seq + 1,
+        robot_start=current.robot_start,
+        obstacles=current.obstacles,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Show, set or move; the last two wait until the engine adapts to the new scene."""
+    if args.action == "set":
+        read_scene(args.scene)  # a bad file is reported before connecting
+    with hub.connected(args) as (session, topics):
+        current = _current(session, topics, args.timeout)
+        if args.action == "show":
+            _show(current)
+            return 0
+        msg = _set(args, current) if args.action == "set" else _move(args, current)
+        _publish(session, topics, msg, args.timeout)
+    print(f"scene {msg.seq} sent; the engine adapts to it (pbd watch shows the progress)")
+    return 0
+
+
+COMMAND = Command(
+    name="scene",
+    help="show the engine's scene, send a new one or move one reference",
+    configure=configure,
+    run=run,
+)

@@ -1,0 +1,48 @@
+"""``pbd status``: which services are alive (liveliness tokens), and what the engine is doing."""
+
+from __future__ import annotations
+
+import argparse
+
+from shared.contract.messages import EngineStatus
+from shared.contract.session import ServiceError, request
+
+from . import hub
+from .registry import Command
+from .watch import status_line
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """The arguments of ``pbd status``."""
+    hub.add_arguments(parser)
+    parser.set_defaults(timeout=2.0)
+
+
+def run(args: argparse.Namespace) -> int:
+    """List the live services; exit status 1 when the engine is not among them."""
+    with hub.connected(args) as (session, topics):
+        prefix = topics.alive("x")[: -len("x")]
+        names = sorted(
+            str(reply.ok.key_expr).removeprefix(prefix)
+            for reply in session.liveliness().get(topics.alive_any(), timeout=args.timeout)
+            if reply.ok is not None
+        )
+        for name in names:
+            print(f"{name:<12} alive")
+        if "engine" not in names:
+            return 1
+        try:
+            status = request(session, topics.engine_status(), None, EngineStatus, args.timeout)
+        except ServiceError as exc:
+            print(f"engine: {exc}")
+            return 1
+        print(status_line(status))
+    return 0
+
+
+COMMAND = Command(
+    name="status",
+    help="list the live services and the engine's status",
+    configure=configure,
+    run=run,
+)

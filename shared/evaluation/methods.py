@@ -1,0 +1,168 @@
+"""The methods compared in Experiment 1 (Section IV-A), by name: the particle engine and baselines.
+
+A method reproduces an output demonstration in an input's situation:
+``reproduce(output_demo, input_scene) -> (n, 3) positions [m]``. :data:`METHOD_NAMES` lists them;
+:func:`build_method` makes one with its options. ``particles`` is the engine of Section III
+(:func:`shared.engine.adapt.adapt`); the others are in :mod:`.baselines`.
+
+The engine may offer several ways to reach its equilibrium: the RK4 simulation of the paper
+(``simulate``) and, where the installed engine has it, a direct solver (``solve``, passed as
+``adapt(..., method="solve")``). :func:`engine_methods` finds out which by the signature of
+``adapt``, so this module works with either version of the engine.
+"""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from shared.engine.model import AdaptationStats, Demonstration, Scene
+from shared.engine.params import EngineParams
+from shared.engine.preprocess import duplicate_free_indices
+
+from . import baselines
+
+Array = NDArray[np.float64]
+Reproduce = Callable[[Demonstration, Scene], Array]
+
+#: The methods, in the order tables list them.
+METHOD_NAMES: tuple[str, ...] = ("particles", "identity", "rigid", "dmp", "laplacian")
+
+
+@dataclass
+class EngineLog:
+    """The engine's statistics of the last adaptation (convergence is worth reporting per pair)."""
+
+    last: AdaptationStats | None = None
+
+
+@dataclass(frozen=True)
+class MethodOptions:
+    """Options of the methods.
+
+    Attributes:
+        engine_params: parameters of the particle engine (None: the engine's defaults).
+        engine_method: ``"simulate"`` or ``"solve"``; None: :func:`default_engine_method`.
+        d_max: link range [m] of the Laplacian baseline's object constraints; None: as the
+            engine (``engine_params.d_max``, else 2·s_max).
+    """
+
+    engine_params: EngineParams | None = None
+    engine_method: str | None = None
+    d_max: float | None = None
+
+
+@dataclass(frozen=True)
+class Method:
+    """A named method ready to run, with the parameters it runs with (for ``params.json``)."""
+
+    name: str
+    reproduce: Reproduce
+    parameters: dict[str, Any]
+    engine_log: EngineLog | None = field(default=None, compare=False)
+
+
+def engine_methods() -> tuple[str, ...]:
+    """The engine methods the installed ``adapt`` accepts: ``("simulate",)`` or both."""
+    from shared.engine.adapt import adapt
+
+    has_method = "method" in inspect.signature(adapt).parameters
+    return ("simulate", "solve") if has_method else ("simulate",)
+
+
+def default_engine_method() -> str:
+    """``"solve"`` (milliseconds per adaptation) when available, else ``"simulate"``."""
+    return "solve" if "solve" in engine_methods() else "simulate"
+
+
+def per_sample(demo: Demonstration, adapted: Array, min_distance: float) -> Array:
+    """Adapted positions [m] back on every sample of ``demo``.
+
+    The engine drops neighbouring samples at zero distance before linking (IV-A). A dropped
+    sample was where its predecessor was, so it takes the adapted position of the last kept
+    sample before it: playback then returns the demonstration exactly, with its timing, instead
+    of a shorter trajectory that the metrics would have to stretch.
+    """
+    if adapted.shape[0] == demo.n:
+        return adapted
+    keep = duplicate_free_indices(demo, min_distance)
+    if keep.size != adapted.shape[0]:
+        return adapted  # the engine filtered differently; the metrics resample
+    owner = np.searchsorted(keep, np.arange(demo.n), side="right") - 1
+    result: Array = adapted[owner]
+    return result
+
+
+def _particles(options: MethodOptions) -> Method:
+    from shared.engine.adapt import adapt
+
+    params = options.engine_params or EngineParams()
+    available = engine_methods()
+    chosen = options.engine_method or default_engine_method()
+    if chosen not in available:
+        raise ValueError(
+            f"engine method {chosen!r} is not available (this engine has: {', '.join(available)})"
+        )
+    kwargs: dict[str, Any] = {"method": chosen} if "method" in _adapt_parameters() else {}
+    log = EngineLog()
+
+    def reproduce(demo: Demonstration, scene: Scene) -> Array:
+        result = adapt(demo, scene, params, **kwargs)
+        log.last = result.stats
+        positions = result.demonstration.poses[:, :3]
+        return per_sample(demo, positions, params.min_sample_distance)
+
+    parameters: dict[str, Any] = {"engine_method": chosen, **_params_dict(params)}
+    return Method("particles", reproduce, parameters, log)
+
+
+def _adapt_parameters() -> tuple[str, ...]:
+    from shared.engine.adapt import adapt
+
+    return tuple(inspect.signature(adapt).parameters)
+
+
+def _params_dict(params: EngineParams) -> dict[str, Any]:
+    return {name: getattr(params, name) for name in params.__dataclass_fields__}
+
+
+def _laplacian(options: MethodOptions) -> Method:
+    d_max = options.d_max
+    if d_max is None and options.engine_params is not None:
+        d_max = options.engine_params.d_max
+
+    def reproduce(demo: Demonstration, scene: Scene) -> Array:
+        return baselines.laplacian(demo, scene, d_max=d_max)
+
+    parameters = {"d_max": d_max, "weight": baselines.LAPLACIAN_WEIGHT}
+    return Method("laplacian", reproduce, parameters)
+
+
+def _simple(name: str, reproduce: Reproduce, **parameters: Any) -> Callable[..., Method]:
+    """A factory for a method without options."""
+    return lambda options: Method(name, reproduce, dict(parameters))
+
+
+_FACTORIES: dict[str, Callable[[MethodOptions], Method]] = {
+    "particles": _particles,
+    "identity": _simple("identity", baselines.identity),
+    "rigid": _simple("rigid", baselines.rigid),
+    "dmp": _simple("dmp", baselines.dmp, n_weights_per_dim=baselines.DMP_WEIGHTS_PER_DIM),
+    "laplacian": _laplacian,
+}
+
+
+def build_method(name: str, options: MethodOptions | None = None) -> Method:
+    """The method called ``name`` (one of :data:`METHOD_NAMES`) with ``options``.
+
+    Raises:
+        ValueError: an unknown name, or an engine method this engine does not have.
+    """
+    if name not in _FACTORIES:
+        raise ValueError(f"unknown method {name!r} (known: {', '.join(METHOD_NAMES)})")
+    return _FACTORIES[name](options or MethodOptions())

@@ -1,0 +1,209 @@
+"""Helpers of the engine, CLI and end-to-end tests: a running hub + demostore + engine, a
+collector of what the engine publishes, and the check that samples follow a moved reference.
+
+Everything runs as real processes on a free loopback port; every wait has a deadline.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+import pytest
+import zenoh
+from scipy.spatial.transform import Rotation
+from service_procs import REPO, START_TIMEOUT_S, Service, client_session, free_port, wait_until
+
+from shared.contract.codec import decode, encode
+from shared.contract.convert import demonstration_to_msg
+from shared.contract.demostore_api import DemoRef
+from shared.contract.messages import (
+    AdaptedTrajectory,
+    DemonstrationMsg,
+    EngineStatus,
+    ReferenceEntry,
+    SceneUpdate,
+)
+from shared.contract.session import has_subscribers, request, wait_for_token
+from shared.contract.topics import Topics
+from shared.engine.model import Demonstration
+from shared.engine.pose import pose_compose, relative_pose
+from shared.formats import read_demonstration
+
+EXAMPLE = REPO / "shared" / "examples" / "pick_place.json"
+TOPICS = Topics()
+T = TypeVar("T")
+
+
+def example() -> Demonstration:
+    """The bundled pick-and-place demonstration (291 samples; references cup and tray)."""
+    return read_demonstration(EXAMPLE)
+
+
+def start(module: str, args: Sequence[str], log: Path) -> Service:
+    """``python -m module args`` with its output in ``log``."""
+    with log.open("wb") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", module, *args],
+            cwd=REPO,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "RUST_LOG": "error"},
+        )
+    return Service(proc, log)
+
+
+@dataclass
+class Stack:
+    """A running hub, demostore and engine, and a client session of the hub."""
+
+    endpoint: str
+    session: zenoh.Session
+    services: dict[str, Service] = field(default_factory=dict)
+
+    def logs(self) -> str:
+        return "\n".join(f"--- {n}\n{s.log_text()}" for n, s in self.services.items())
+
+
+@contextmanager
+def running_stack(tmp: Path, engine_args: Sequence[str] = ()) -> Iterator[Stack]:
+    """Start the three services like ``make up`` (without the launcher); stop them at the end."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    services: dict[str, Service] = {}
+    try:
+        services["hub"] = start("services.hub", ["--listen", endpoint], tmp / "hub.log")
+        hub = services["hub"]
+        wait_until(lambda: "hub ready" in hub.log_text(), START_TIMEOUT_S, "the hub")
+        db = str(tmp / "demos.sqlite")
+        services["demostore"] = start(
+            "services.demostore", ["--db", db, "--connect", endpoint], tmp / "demostore.log"
+        )
+        services["engine"] = start(
+            "services.engine", ["--connect", endpoint, *engine_args], tmp / "engine.log"
+        )
+        with client_session(endpoint) as session:
+            stack = Stack(endpoint, session, services)
+            for name in ("demostore", "engine"):
+                try:
+                    wait_for_token(session, TOPICS.alive(name), START_TIMEOUT_S)
+                except Exception:
+                    pytest.fail(f"{name} did not come up:\n{stack.logs()}")
+            yield stack
+        for name in ("engine", "demostore", "hub"):
+            if services[name].proc.poll() is None:
+                services[name].stop(signal.SIGINT, timeout_s=5.0)
+    finally:
+        for service in services.values():
+            service.kill()
+
+
+def store_and_load(session: zenoh.Session, demo: Demonstration) -> DemonstrationMsg:
+    """Put ``demo`` into the demostore and load it into the engine; the stored message."""
+    msg = demonstration_to_msg(demo)
+    ref = request(session, TOPICS.demostore("put"), msg, DemoRef, 10.0)
+    loaded = request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, 10.0)
+    assert loaded == ref
+    return msg
+
+
+class Collector:
+    """Every trajectory and status the engine publishes, as they arrive (arrival time [s])."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        self.trajectories: list[tuple[float, AdaptedTrajectory]] = []
+        self.statuses: list[EngineStatus] = []
+        self._lock = threading.Lock()
+        self._subs = [
+            session.declare_subscriber(TOPICS.adapted_trajectory(), self._on_trajectory),
+            session.declare_subscriber(TOPICS.engine_status(), self._on_status),
+        ]
+
+    def _on_trajectory(self, sample: zenoh.Sample) -> None:
+        msg = decode(sample.payload.to_bytes(), AdaptedTrajectory)
+        with self._lock:
+            self.trajectories.append((time.time(), msg))
+
+    def _on_status(self, sample: zenoh.Sample) -> None:
+        msg = decode(sample.payload.to_bytes(), EngineStatus)
+        with self._lock:
+            self.statuses.append(msg)
+
+    def close(self) -> None:
+        for sub in self._subs:
+            sub.undeclare()  # type: ignore[no-untyped-call]
+
+    def wait(self, pick: Callable[[Collector], T | None], timeout_s: float, what: str) -> T:
+        """Poll ``pick(self)`` until it returns something; fail after ``timeout_s`` [s]."""
+        found: list[T] = []
+
+        def ready() -> bool:
+            with self._lock:
+                value = pick(self)
+            if value is not None:
+                found.append(value)
+            return value is not None
+
+        wait_until(ready, timeout_s, what)
+        return found[0]
+
+    def converged(self, seq: int, timeout_s: float = 20.0) -> AdaptedTrajectory:
+        """The first converged trajectory answering scene ``seq``."""
+
+        def pick(c: Collector) -> AdaptedTrajectory | None:
+            hits = [m for _, m in c.trajectories if m.converged and m.scene_seq == seq]
+            return hits[0] if hits else None
+
+        return self.wait(pick, timeout_s, f"a converged trajectory for scene {seq}")
+
+
+def moved_scene(
+    demo: Demonstration, ref_id: str, xyz: Sequence[float], yaw_deg: float, seq: int
+) -> SceneUpdate:
+    """The demonstrated scene with ``ref_id`` at ``xyz`` [m], upright, turned ``yaw_deg``."""
+    refs = []
+    for ref in demo.references:
+        pose = ref.pose
+        if ref.id == ref_id:
+            quat = Rotation.from_euler("z", yaw_deg, degrees=True).as_quat()
+            pose = np.concatenate((np.asarray(xyz, dtype=np.float64), quat))
+        refs.append(ReferenceEntry(ref.id, pose, ref.radius))
+    return SceneUpdate(tuple(refs), time.time(), seq)
+
+
+def publish(session: zenoh.Session, payloads: Sequence[bytes], **options: Any) -> None:
+    """Publish ``payloads`` on the scene key once the engine's subscriber is routed to us."""
+    publisher = session.declare_publisher(TOPICS.scene_update(), **options)
+    try:
+        wait_until(lambda: has_subscribers(publisher), START_TIMEOUT_S, "the engine's subscriber")
+        for payload in payloads:
+            publisher.put(payload)
+    finally:
+        publisher.undeclare()  # type: ignore[no-untyped-call]
+
+
+def publish_scene(session: zenoh.Session, scene: SceneUpdate) -> None:
+    """Publish one scene update."""
+    publish(session, [encode(scene)])
+
+
+def target_error(
+    demo: Demonstration, ref_id: str, ref_now: np.ndarray, poses: np.ndarray, near_m: float = 0.025
+) -> float:
+    """Largest distance [m] of the samples the demonstration had within ``near_m`` of ``ref_id``
+    from where they belong relative to the reference's new pose ``ref_now``."""
+    ref = demo.reference(ref_id)
+    near = np.flatnonzero(np.linalg.norm(demo.poses[:, :3] - ref.pose[:3], axis=1) < near_m)
+    assert near.size >= 3, "the check needs samples at the reference"
+    assert poses.shape == demo.poses.shape
+    want = pose_compose(ref_now, relative_pose(ref.pose, demo.poses[near]))
+    return float(np.max(np.linalg.norm(poses[near, :3] - want[:, :3], axis=1)))
