@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from bench import defaults, engine
+from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
 #: name → (title, run(args) → rows)
@@ -23,6 +24,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
         "RK4 simulation: step cost and convergence after a 15 cm / 90° target move",
         lambda a: engine.run(a.budget_s),
     ),
+    "solve": (
+        "direct equilibrium solver (Newton, O(n) per iteration) on the same move",
+        lambda a: engine.run_solve(),
+    ),
     "defaults": (
         "one parameter varied from the defaults, n = 300, 15 cm / 90° target move",
         lambda a: defaults.run(),
@@ -30,6 +35,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "robot_ik": (
         "inverse kinematics of a 1,000-sample trajectory on the bundled arm",
         lambda a: [robot_bench.run()],
+    ),
+    "perception": (
+        "ArUco detection and pose, 1280×720 frames with 5 markers",
+        lambda a: [perception_bench.run()],
     ),
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",

@@ -17,7 +17,7 @@ from shared.engine.examples import moved_target_scene, pick_and_place
 from shared.engine.pose import quat_angle
 
 N = 300
-BUDGET = 60_000
+BUDGET = 20_000
 
 
 def _run(params: EngineParams, scene: Scene, demo: Any) -> ParticleSimulation:

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from shared.engine import EngineParams, ParticleSimulation
+from shared.engine.equilibrium import solve_equilibrium
 from shared.engine.examples import moved_target_scene, pick_and_place
 
 SIZES = (100, 1_000, 10_000)
@@ -56,3 +57,31 @@ def converge(n: int, budget_s: float) -> dict[str, Any]:
 def run(budget_s: float = 120.0) -> list[dict[str, Any]]:
     """One row per size in :data:`SIZES`."""
     return [converge(n, budget_s) for n in SIZES]
+
+
+def solve(n: int, repeats: int = 5) -> dict[str, Any]:
+    """The direct solver on the same move: median seconds over ``repeats`` fresh solves, and its
+    distance from a long RK4 run where that is affordable (n ≤ 1,000)."""
+    demo = pick_and_place(n)
+    scene = moved_target_scene(demo)
+    times, report = [], None
+    for _ in range(repeats):
+        sim = ParticleSimulation(demo, EngineParams())
+        sim.set_scene(scene)
+        t0 = time.perf_counter()
+        report = solve_equilibrium(sim)
+        times.append(time.perf_counter() - t0)
+    assert report is not None
+    return {
+        "n": sim.demonstration.n,
+        "solve_ms": float(np.median(times)) * 1e3,
+        "iterations": report.iterations,
+        "converged": report.converged,
+        "max_force": report.max_force,
+        "max_torque": report.max_torque,
+    }
+
+
+def run_solve() -> list[dict[str, Any]]:
+    """One row per size in :data:`SIZES`."""
+    return [solve(n) for n in SIZES]

@@ -26,7 +26,7 @@ services:
 
   - name: engine
     module: services.engine
-    args: [--connect, "{endpoint}", --mode, simulate]
+    args: [--connect, "{endpoint}", --mode, solve]
     subscribes:
       scene/update: pbd.scene_update/1
     publishes:

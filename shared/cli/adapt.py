@@ -11,7 +11,7 @@ import math
 import sys
 from pathlib import Path
 
-from shared.engine.adapt import adapt
+from shared.engine.adapt import Method, adapt
 from shared.engine.errors import (
     EngineError,
     InvalidDemonstration,
@@ -165,7 +165,7 @@ def _check_output(output: str) -> None:
 
 def _adapt(args: argparse.Namespace, demo: Demonstration, scene: Scene) -> AdaptationResult:
     params = _params(args)
-    method = args.method or ("solve" if params.law == "linear" else "simulate")
+    method: Method = args.method or ("solve" if params.law == "linear" else "simulate")
     try:
         return adapt(demo, scene, params, method=method)
     except UnknownReference as exc:
