@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import defaults, engine
+from bench import defaults, engine, latency
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -27,6 +27,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "solve": (
         "direct equilibrium solver (Newton, O(n) per iteration) on the same move",
         lambda a: engine.run_solve(),
+    ),
+    "latency": (
+        "scene update → converged trajectory over Zenoh (n = 1,000), then 30 Hz updates",
+        lambda a: latency.run(soak_s=a.soak_s),
     ),
     "defaults": (
         "one parameter varied from the defaults, n = 300, 15 cm / 90° target move",
@@ -64,6 +68,7 @@ def table(rows: list[dict[str, Any]]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
     parser.add_argument("--budget-s", type=float, default=120.0, help="wall-clock cap per run [s]")
+    parser.add_argument("--soak-s", type=float, default=60.0, help="30 Hz soak duration [s]")
     parser.add_argument("--out", type=Path, default=Path("recordings/bench"))
     parser.add_argument("--only", nargs="*", choices=sorted(SECTIONS), default=None)
     args = parser.parse_args(argv)

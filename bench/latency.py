@@ -1,0 +1,164 @@
+"""End-to-end latency over Zenoh: scene update published → converged adapted trajectory received.
+
+The real processes run as ``make up`` runs them (hub, demostore, engine in its default ``solve``
+mode) on a free loopback port with a temporary store. A client imports the example task with
+n = 1,000 samples, loads it, then publishes scene updates moving the target back and forth
+(15 cm, 90°) and times each one until the converged trajectory answering it arrives. A second
+phase publishes at 30 Hz for a while and samples the engine's resident memory, to show that
+updates do not queue and memory stays flat.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import psutil
+import zenoh
+
+from shared.contract.codec import decode, encode
+from shared.contract.convert import demonstration_to_msg
+from shared.contract.demostore_api import DemoRef
+from shared.contract.messages import AdaptedTrajectory, ReferenceEntry, SceneUpdate
+from shared.contract.session import has_subscribers, load_config, request, wait_for_token
+from shared.contract.topics import Topics
+from shared.engine.examples import moved_target_scene, pick_and_place
+
+TOPICS = Topics()
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+@contextlib.contextmanager
+def _stack(tmp: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]]:
+    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    procs: dict[str, subprocess.Popen[bytes]] = {}
+    env = {**os.environ, "RUST_LOG": "error", "RERUN": "off"}
+
+    def start(name: str, *args: str) -> None:
+        log = (tmp / f"{name}.log").open("wb")
+        procs[name] = subprocess.Popen(
+            [sys.executable, "-m", f"services.{name}", *args],
+            cwd=REPO,
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            env=env,
+        )
+
+    try:
+        start("hub", "--listen", endpoint)
+        start("demostore", "--db", str(tmp / "demos.sqlite"), "--connect", endpoint)
+        start("engine", "--connect", endpoint, "--mode", "solve")
+        yield endpoint, procs
+    finally:
+        for proc in reversed(procs.values()):
+            proc.send_signal(signal.SIGINT)
+        for proc in procs.values():
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+
+class _Answers:
+    """Arrival time [s] of the first converged trajectory answering each scene sequence number."""
+
+    def __init__(self) -> None:
+        self.arrived: dict[int, float] = {}
+        self.cond = threading.Condition()
+
+    def __call__(self, sample: zenoh.Sample) -> None:
+        now = time.perf_counter()
+        msg = decode(sample.payload.to_bytes(), AdaptedTrajectory)
+        if msg.converged:
+            with self.cond:
+                self.arrived.setdefault(msg.scene_seq, now)
+                self.cond.notify_all()
+
+    def wait(self, seq: int, timeout_s: float) -> float | None:
+        with self.cond:
+            self.cond.wait_for(lambda: seq in self.arrived, timeout_s)
+            return self.arrived.get(seq)
+
+
+def _scenes(n: int) -> tuple[Any, list[SceneUpdate]]:
+    demo = pick_and_place(n)
+    out = []
+    for k, shift in enumerate((0.15, 0.0)):
+        scene = moved_target_scene(demo, shift=shift, yaw_deg=90.0 if shift else 0.0)
+        refs = tuple(ReferenceEntry(r.id, r.pose, r.radius) for r in scene.references.values())
+        out.append(SceneUpdate(references=refs, source_time=0.0, seq=k, robot_start=demo.poses[0]))
+    return demo, out
+
+
+def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[str, Any]]:
+    """Latency percentiles over ``updates`` updates, then a 30 Hz soak of ``soak_s`` seconds."""
+    demo, scenes = _scenes(n)
+    with tempfile.TemporaryDirectory() as tmp, _stack(Path(tmp)) as (endpoint, procs):
+        config = load_config("client", connect=(endpoint,))
+        with zenoh.open(config) as session:
+            for name in ("demostore", "engine"):
+                wait_for_token(session, TOPICS.alive(name), 30.0)
+            ref = request(session, TOPICS.demostore("put"), demonstration_to_msg(demo), DemoRef)
+            request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, 30.0)
+            answers = _Answers()
+            sub = session.declare_subscriber(TOPICS.adapted_trajectory(), answers)
+            pub = session.declare_publisher(TOPICS.scene_update())
+            deadline = time.monotonic() + 10.0
+            while not has_subscribers(pub) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            latencies = []
+            seq = 1
+            for i in range(updates + 5):
+                base = scenes[i % 2]
+                msg = SceneUpdate(base.references, time.time(), seq, base.robot_start)
+                t0 = time.perf_counter()
+                pub.put(encode(msg))
+                arrived = answers.wait(seq, 10.0)
+                if arrived is not None and i >= 5:  # the first few warm the caches
+                    latencies.append(arrived - t0)
+                seq += 1
+            engine = psutil.Process(procs["engine"].pid)
+            rss, sent, t_start = [], 0, time.monotonic()
+            while time.monotonic() - t_start < soak_s:
+                base = scenes[sent % 2]
+                pub.put(encode(SceneUpdate(base.references, time.time(), seq, base.robot_start)))
+                seq += 1
+                sent += 1
+                if sent % 30 == 0:
+                    rss.append(engine.memory_info().rss / 2**20)
+                time.sleep(max(0.0, t_start + sent / 30.0 - time.monotonic()))
+            last = answers.wait(seq - 1, 10.0)
+            sub.undeclare()  # type: ignore[no-untyped-call]
+            pub.undeclare()  # type: ignore[no-untyped-call]
+    lat = np.array(latencies) * 1e3
+    return [
+        {
+            "n": demo.n,
+            "updates": int(lat.size),
+            "p50_ms": float(np.percentile(lat, 50)),
+            "p99_ms": float(np.percentile(lat, 99)),
+            "max_ms": float(lat.max()),
+            "soak_updates_30hz": sent,
+            "soak_last_answered": last is not None,
+            "rss_first_mib": rss[0] if rss else float("nan"),
+            "rss_last_mib": rss[-1] if rss else float("nan"),
+        }
+    ]
