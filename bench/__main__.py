@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import defaults, engine, latency
+from bench import defaults, engine, latency, versus
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -31,6 +31,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "latency": (
         "scene update → converged trajectory over Zenoh (n = 1,000), then 30 Hz updates",
         lambda a: latency.run(soak_s=a.soak_s),
+    ),
+    "versus_dmp": (
+        "adaptation time: the direct solver against movement_primitives' Cartesian DMP",
+        lambda a: versus.run(a.rail),
     ),
     "defaults": (
         "one parameter varied from the defaults, n = 300, 15 cm / 90° target move",
@@ -69,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
     parser.add_argument("--budget-s", type=float, default=120.0, help="wall-clock cap per run [s]")
     parser.add_argument("--soak-s", type=float, default=60.0, help="30 Hz soak duration [s]")
+    parser.add_argument("--rail", type=Path, default=None, help="a RAIL copy for versus_dmp")
     parser.add_argument("--out", type=Path, default=Path("recordings/bench"))
     parser.add_argument("--only", nargs="*", choices=sorted(SECTIONS), default=None)
     args = parser.parse_args(argv)

@@ -1,0 +1,246 @@
+"""One Rerun recording per run, one ``.rrd`` file per service.
+
+Every service of a run calls :func:`open_recording` with the same ``run_id``; each writes
+``<root>/<run-id>/<service>.rrd`` and all use the same application and recording id, so
+``rerun <root>/<run-id>/*.rrd`` shows the run as *one* recording.
+
+Choices, measured with rerun-sdk 0.41 (docs/recording.md):
+- the file sink has no footer (``write_footer=False``): with a footer the sink keeps per-chunk
+  metadata for the whole run, so memory grows with the run's length; without, it stays flat and
+  the file is still a valid RRD (``rerun rrd optimize`` adds the footer afterwards);
+- a gRPC sink to a viewer is added only when an address is configured *and* something accepts a
+  TCP connection there: with nothing listening, ``set_sinks`` with a ``GrpcSink`` blocks 5 s and
+  closing waits 5 s more, which a service must not do at start-up;
+- ``RERUN=off`` (also ``0``, ``false``, as rerun reads it) gives a recorder that does nothing and
+  writes no file, and the loggers skip their work.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import re
+import socket
+from collections.abc import Callable, Iterable
+from datetime import UTC, datetime
+from pathlib import Path
+from types import TracebackType
+from urllib.parse import urlsplit
+
+import rerun as rr
+import rerun.blueprint as rrb
+
+from .blueprint import default_blueprint
+from .paths import ITERATION, SOURCE_TIME
+
+log = logging.getLogger(__name__)
+
+#: Application id shared by every service: the viewer groups recordings by it.
+APPLICATION_ID = "pbd"
+#: Default root folder of the recordings (relative to the working directory).
+DEFAULT_ROOT = Path("recordings")
+#: Values of the ``RERUN`` environment variable with which rerun 0.41 disables logging.
+DISABLED_VALUES = frozenset({"0", "off", "false"})
+#: How long the viewer probe waits for a TCP connection [s].
+VIEWER_PROBE_TIMEOUT = 0.3
+#: How long closing waits for the sinks to take the last data [s].
+CLOSE_FLUSH_TIMEOUT = 2.0
+
+# Run ids: UTC time to the millisecond, so that their names sort as they were made.
+_RUN_ID = re.compile(r"\d{8}T\d{6}\.\d{3}Z")
+_SERVICE = re.compile(r"[A-Za-z0-9_\-]+")
+
+
+def new_run_id(now: datetime | None = None) -> str:
+    """A run id from the UTC time ``now`` (default: the current time): ``20261213T222300.123Z``.
+
+    Ids sort lexicographically in time order, and are valid file names and Zenoh key chunks.
+    """
+    t = (now or datetime.now(UTC)).astimezone(UTC)
+    return f"{t:%Y%m%dT%H%M%S}.{t.microsecond // 1000:03d}Z"
+
+
+def is_run_id(name: str) -> bool:
+    """Whether ``name`` has the form of :func:`new_run_id`'s ids."""
+    return _RUN_ID.fullmatch(name) is not None
+
+
+def latest_run(root: Path = DEFAULT_ROOT) -> Path | None:
+    """The folder of the newest run under ``root``, or None if there is none.
+
+    Only folders named like :func:`new_run_id` count (``recordings/bench`` and the like are not
+    runs); their names sort in time order, which unlike modification times survives a copy.
+    """
+    if not root.is_dir():
+        return None
+    runs = sorted(p for p in root.iterdir() if p.is_dir() and is_run_id(p.name))
+    return runs[-1] if runs else None
+
+
+def rerun_disabled() -> bool:
+    """True when the ``RERUN`` environment variable switches logging off (read at call time)."""
+    return os.environ.get("RERUN", "").strip().lower() in DISABLED_VALUES
+
+
+def viewer_url(address: str) -> str:
+    """The gRPC URL of a viewer given as ``host:port`` or as a full ``rerun+http://…/proxy`` URL."""
+    if "://" in address:
+        return address
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ValueError(f"viewer address {address!r}: give host:port, e.g. 127.0.0.1:9876")
+    return f"rerun+http://{host}:{port}/proxy"
+
+
+def viewer_listening(url: str, timeout: float = VIEWER_PROBE_TIMEOUT) -> bool:
+    """Whether something accepts TCP connections at the viewer ``url`` within ``timeout`` [s]."""
+    parts = urlsplit(url)
+    default_port = 443 if parts.scheme.endswith("https") else 9876
+    try:
+        with socket.create_connection(
+            (parts.hostname or "127.0.0.1", parts.port or default_port), timeout=timeout
+        ):
+            return True
+    except OSError:
+        return False
+
+
+class Recorder:
+    """The recording stream of one service in one run; a no-op when ``stream`` is None.
+
+    Loggers call :meth:`set_time` then :meth:`log`; :meth:`close` (or the ``with`` block) flushes
+    and ends the stream. Methods never raise because a viewer went away.
+    """
+
+    def __init__(
+        self, service: str, run_id: str, stream: rr.RecordingStream | None, path: Path | None
+    ) -> None:
+        self.service = service
+        self.run_id = run_id
+        self.path = path
+        self._stream = stream
+        self._before_close: list[Callable[[], None]] = []
+
+    @property
+    def enabled(self) -> bool:
+        """False for the no-op recorder (``RERUN=off``, or after :meth:`close`)."""
+        return self._stream is not None
+
+    def set_time(self, *, iteration: int | None = None, source_time: float | None = None) -> None:
+        """Set the time of the following :meth:`log` calls; a timeline left None is *cleared*.
+
+        Clearing matters: the stream's time is sticky, so a robot state logged after an engine
+        iteration would otherwise carry that iteration too.
+        """
+        if self._stream is None:
+            return
+        self._stream.reset_time()
+        if iteration is not None:
+            self._stream.set_time(ITERATION, sequence=iteration)
+        if source_time is not None:
+            self._stream.set_time(SOURCE_TIME, timestamp=source_time)
+
+    def log(self, entity_path: str, *data: rr.AsComponents, static: bool = False) -> None:
+        """Log archetypes at ``entity_path`` at the current time (or for all times if static)."""
+        if self._stream is None or not data:
+            return
+        self._stream.log(entity_path, data[0], *data[1:], static=static)
+
+    def send_columns(
+        self,
+        entity_path: str,
+        indexes: Iterable[rr.TimeColumn],
+        columns: rr.ComponentColumnList,
+    ) -> None:
+        """Send several rows of ``entity_path`` at once, at the times in ``indexes``."""
+        if self._stream is not None:
+            self._stream.send_columns(entity_path, indexes, columns)
+
+    def before_close(self, hook: Callable[[], None]) -> None:
+        """Call ``hook`` when the recorder closes, before the final flush (loggers send what
+        they still hold)."""
+        self._before_close.append(hook)
+
+    def log_file(self, file_path: Path, *, entity_path_prefix: str, static: bool = True) -> None:
+        """Import a file rerun understands (here: a URDF) below ``entity_path_prefix``."""
+        if self._stream is None:
+            return
+        self._stream.log_file_from_path(
+            file_path, entity_path_prefix=entity_path_prefix, static=static
+        )
+
+    def send_blueprint(self, blueprint: rrb.Blueprint) -> None:
+        """Send the viewer layout (the recorder sends :func:`default_blueprint` when opened)."""
+        if self._stream is not None:
+            self._stream.send_blueprint(blueprint, make_active=True, make_default=True)
+
+    def flush(self, timeout: float = CLOSE_FLUSH_TIMEOUT) -> None:
+        """Push what is logged so far to the sinks, waiting at most ``timeout`` [s]."""
+        if self._stream is None:
+            return
+        try:
+            self._stream.flush(timeout_sec=timeout)
+        except RuntimeError as exc:  # a viewer sink that stopped answering; the file is fine
+            log.warning("rerun flush of %s: %s", self.service, exc)
+
+    def close(self) -> None:
+        """Flush and end the stream; the recorder is a no-op afterwards."""
+        if self._stream is None:
+            return
+        for hook in self._before_close:
+            hook()
+        self.flush()
+        self._stream.disconnect()
+        self._stream = None
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def recording_id(run_id: str) -> str:
+    """The rerun recording id of run ``run_id``: the same in every service of the run."""
+    return f"{APPLICATION_ID}-{run_id}"
+
+
+def open_recording(
+    service: str,
+    run_id: str,
+    root: Path = DEFAULT_ROOT,
+    viewer: str | None = None,
+    blueprint: rrb.Blueprint | None = None,
+) -> Recorder:
+    """Open the recording of ``service`` in run ``run_id``: ``<root>/<run_id>/<service>.rrd``.
+
+    ``viewer`` (``host:port`` or a ``rerun+http://…/proxy`` URL) also streams live to a viewer,
+    if one is listening there; otherwise a warning is logged and only the file is written.
+    ``blueprint`` replaces :func:`default_blueprint`. With ``RERUN=off`` nothing is written.
+    """
+    if not _SERVICE.fullmatch(service):
+        raise ValueError(f"service name {service!r}: letters, digits, '_' or '-' only")
+    if not run_id or "/" in run_id or run_id in {".", ".."}:
+        raise ValueError(f"run id {run_id!r}: one folder name, e.g. from new_run_id()")
+    if rerun_disabled():
+        return Recorder(service, run_id, None, None)
+    path = root / run_id / f"{service}.rrd"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(run_id))
+    sinks: list[rr.FileSink | rr.GrpcSink] = [rr.FileSink(path, write_footer=False)]
+    if viewer is not None:
+        url = viewer_url(viewer)
+        if viewer_listening(url):
+            sinks.append(rr.GrpcSink(url))
+        else:
+            log.warning("no rerun viewer at %s: recording to %s only", url, path)
+    stream.set_sinks(*sinks)
+    stream.send_recording_name(f"{run_id} {service}")
+    recorder = Recorder(service, run_id, stream, path)
+    recorder.send_blueprint(blueprint or default_blueprint())
+    return recorder
