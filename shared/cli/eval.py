@@ -24,12 +24,11 @@ from typing import Any
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import EngineParams
 from shared.evaluation.methods import (
+    DEFAULT_ENGINE_METHOD,
     METHOD_NAMES,
     Method,
     MethodOptions,
     build_method,
-    default_engine_method,
-    engine_methods,
 )
 from shared.evaluation.progress import ProgressBar
 from shared.evaluation.protocol import Item, PairFilter, limit_per_group, pairs, run_protocol
@@ -62,7 +61,7 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
         "--engine-method",
         choices=("simulate", "solve"),
         help="how the particle engine reaches equilibrium: the paper's RK4 simulation or the "
-        "direct solver (default: solve if this engine has it, else simulate)",
+        f"direct solver (default: {DEFAULT_ENGINE_METHOD})",
     )
     parser.add_argument(
         "--across-groups",
@@ -161,11 +160,6 @@ def _rail_items(args: argparse.Namespace) -> list[Item]:
 
 def _methods(args: argparse.Namespace) -> list[Method]:
     engine_method = args.engine_method
-    if "particles" in args.methods and engine_method not in (None, *engine_methods()):
-        raise UsageError(
-            f"--engine-method: {engine_method!r} is not available in this engine "
-            f"(it has: {', '.join(engine_methods())})"
-        )
     try:
         options = {"d_max": args.dmax, "max_steps": args.max_steps}
         params = EngineParams(**{k: v for k, v in options.items() if v is not None})
@@ -204,8 +198,7 @@ def _parameters(
     return {
         "options": options,
         "started_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "engine_methods_available": list(engine_methods()),
-        "default_engine_method": default_engine_method(),
+        "default_engine_method": DEFAULT_ENGINE_METHOD,
         "methods": {m.name: m.parameters for m in methods},
         "demonstrations": len(items),
         "groups": {g: sum(1 for i in items if i.group == g) for g in _groups(items)},

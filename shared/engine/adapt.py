@@ -13,6 +13,7 @@ from .simulation import ParticleSimulation
 #: How to find the equilibrium: run the RK4 simulation (III-D), or solve for it directly
 #: (:mod:`shared.engine.equilibrium`, linear law only).
 Method = Literal["simulate", "solve"]
+METHODS: tuple[Method, ...] = ("simulate", "solve")
 
 
 def adapt(
@@ -29,7 +30,7 @@ def adapt(
     ``stats.iterations`` counts Newton iterations and ``stats.energy`` is 0 (the particles are at
     rest).
     """
-    if method not in ("simulate", "solve"):
+    if method not in METHODS:
         raise InvalidParameters(f"method must be 'simulate' or 'solve', got {method!r}")
     sim = ParticleSimulation(demo, params)
     sim.set_scene(scene)

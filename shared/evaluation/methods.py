@@ -5,15 +5,12 @@ A method reproduces an output demonstration in an input's situation:
 :func:`build_method` makes one with its options. ``particles`` is the engine of Section III
 (:func:`shared.engine.adapt.adapt`); the others are in :mod:`.baselines`.
 
-The engine may offer several ways to reach its equilibrium: the RK4 simulation of the paper
-(``simulate``) and, where the installed engine has it, a direct solver (``solve``, passed as
-``adapt(..., method="solve")``). :func:`engine_methods` finds out which by the signature of
-``adapt``, so this module works with either version of the engine.
+The engine reaches its equilibrium by the RK4 simulation of the paper (``simulate``) or by the
+direct solver (``solve``, the default here: the same rest state in milliseconds).
 """
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -21,6 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from shared.engine.adapt import METHODS as ENGINE_METHODS
+from shared.engine.adapt import Method as EngineMethod
+from shared.engine.adapt import adapt
 from shared.engine.model import AdaptationStats, Demonstration, Scene
 from shared.engine.params import EngineParams
 from shared.engine.preprocess import duplicate_free_indices
@@ -47,13 +47,13 @@ class MethodOptions:
 
     Attributes:
         engine_params: parameters of the particle engine (None: the engine's defaults).
-        engine_method: ``"simulate"`` or ``"solve"``; None: :func:`default_engine_method`.
+        engine_method: ``"simulate"`` or ``"solve"``; None: :data:`DEFAULT_ENGINE_METHOD`.
         d_max: link range [m] of the Laplacian baseline's object constraints; None: as the
             engine (``engine_params.d_max``, else 2·s_max).
     """
 
     engine_params: EngineParams | None = None
-    engine_method: str | None = None
+    engine_method: EngineMethod | None = None
     d_max: float | None = None
 
 
@@ -67,17 +67,9 @@ class Method:
     engine_log: EngineLog | None = field(default=None, compare=False)
 
 
-def engine_methods() -> tuple[str, ...]:
-    """The engine methods the installed ``adapt`` accepts: ``("simulate",)`` or both."""
-    from shared.engine.adapt import adapt
-
-    has_method = "method" in inspect.signature(adapt).parameters
-    return ("simulate", "solve") if has_method else ("simulate",)
-
-
-def default_engine_method() -> str:
-    """``"solve"`` (milliseconds per adaptation) when available, else ``"simulate"``."""
-    return "solve" if "solve" in engine_methods() else "simulate"
+#: The engine method used unless one is asked for: the direct solver, milliseconds per
+#: adaptation, the same rest state as the RK4 simulation (tests/engine/test_equilibrium.py).
+DEFAULT_ENGINE_METHOD: EngineMethod = "solve"
 
 
 def per_sample(demo: Demonstration, adapted: Array, min_distance: float) -> Array:
@@ -99,32 +91,20 @@ def per_sample(demo: Demonstration, adapted: Array, min_distance: float) -> Arra
 
 
 def _particles(options: MethodOptions) -> Method:
-    from shared.engine.adapt import adapt
-
     params = options.engine_params or EngineParams()
-    available = engine_methods()
-    chosen = options.engine_method or default_engine_method()
-    if chosen not in available:
-        raise ValueError(
-            f"engine method {chosen!r} is not available (this engine has: {', '.join(available)})"
-        )
-    kwargs: dict[str, Any] = {"method": chosen} if "method" in _adapt_parameters() else {}
+    chosen: EngineMethod = options.engine_method or DEFAULT_ENGINE_METHOD
+    if chosen not in ENGINE_METHODS:
+        raise ValueError(f"engine method {chosen!r}: choose one of {', '.join(ENGINE_METHODS)}")
     log = EngineLog()
 
     def reproduce(demo: Demonstration, scene: Scene) -> Array:
-        result = adapt(demo, scene, params, **kwargs)
+        result = adapt(demo, scene, params, method=chosen)
         log.last = result.stats
         positions = result.demonstration.poses[:, :3]
         return per_sample(demo, positions, params.min_sample_distance)
 
     parameters: dict[str, Any] = {"engine_method": chosen, **_params_dict(params)}
     return Method("particles", reproduce, parameters, log)
-
-
-def _adapt_parameters() -> tuple[str, ...]:
-    from shared.engine.adapt import adapt
-
-    return tuple(inspect.signature(adapt).parameters)
 
 
 def _params_dict(params: EngineParams) -> dict[str, Any]:

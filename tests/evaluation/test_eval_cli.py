@@ -11,7 +11,6 @@ import pytest
 import scipy.io
 
 from shared.cli.main import main
-from shared.evaluation.methods import engine_methods
 
 FAST = ["--methods", "identity", "rigid", "laplacian", "--quiet"]
 
@@ -113,14 +112,3 @@ def test_bad_arguments_exit_2_with_one_line(
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
     assert main(argv) == 2
     assert says in _one_error_line(capsys)
-
-
-def test_unavailable_engine_method_is_a_usage_error(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    if "solve" in engine_methods():
-        pytest.skip("this engine has the direct solver")
-    args = ["eval", "synthetic", "--per-series", "1", "--engine-method", "solve"]
-    assert main([*args, "-o", str(tmp_path / "x")]) == 2
-    assert "not available" in _one_error_line(capsys)
-    assert not (tmp_path / "x").exists()  # nothing written before the check

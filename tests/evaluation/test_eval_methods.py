@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import inspect
 from functools import cache
 
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
+from shared.engine.adapt import METHODS as ENGINE_METHODS
+from shared.engine.adapt import Method as EngineMethod
 from shared.engine.adapt import adapt
 from shared.engine.model import Demonstration, Reference, Scene
 from shared.engine.pose import pose_compose, quat_exp
@@ -17,7 +18,6 @@ from shared.evaluation.methods import (
     METHOD_NAMES,
     MethodOptions,
     build_method,
-    engine_methods,
     per_sample,
 )
 from shared.evaluation.metrics import compare
@@ -58,7 +58,9 @@ def two_grasps() -> tuple[Demonstration, ...]:
     return tuple(generate_series("S1", 2, seed=3))
 
 
-def playback(method: str, demo: Demonstration, engine: str | None = None) -> tuple[float, float]:
+def playback(
+    method: str, demo: Demonstration, engine: EngineMethod | None = None
+) -> tuple[float, float]:
     out, scene = pair_case(demo, demo)
     chosen = build_method(method, MethodOptions(engine_method=engine))
     m = compare(chosen.reproduce(out, scene), demo.poses)
@@ -72,8 +74,8 @@ def test_self_pairs_are_playback(method: str) -> None:
     assert r2 == pytest.approx(1.0, abs=1e-12)
 
 
-@pytest.mark.parametrize("engine", engine_methods())
-def test_self_pairs_are_playback_for_the_engine(engine: str) -> None:
+@pytest.mark.parametrize("engine", ENGINE_METHODS)
+def test_self_pairs_are_playback_for_the_engine(engine: EngineMethod) -> None:
     msd, r2 = playback("particles", two_grasps()[0], engine)
     assert msd < 1e-12
     assert r2 == pytest.approx(1.0, abs=1e-12)
@@ -163,8 +165,3 @@ def test_registry_builds_every_method_and_refuses_unknown_names() -> None:
     assert [build_method(name).name for name in METHOD_NAMES] == list(METHOD_NAMES)
     with pytest.raises(ValueError, match="unknown method 'spline'"):
         build_method("spline")
-
-
-def test_engine_methods_follow_the_signature_of_adapt() -> None:
-    has_method = "method" in inspect.signature(adapt).parameters
-    assert engine_methods() == (("simulate", "solve") if has_method else ("simulate",))
