@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test unit lint types bench lock clean up down logs
+.PHONY: help venv test unit lint types bench lock clean up down logs replay
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -36,11 +36,14 @@ lint: $(STAMP) ## ruff
 types: $(STAMP) ## mypy (strict)
 	$(BIN)/mypy
 
-up: $(STAMP) ## Start hub, demostore and engine (deploy/services.yaml); Ctrl-C stops them
-	$(BIN)/python -m services.launcher
+up: $(STAMP) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off
+	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER))
 
 down: $(STAMP) ## Stop a `make up` running in the background (pid in recordings/launcher.pid)
 	$(BIN)/python -m services.launcher --down
+
+replay: $(STAMP) ## Open a recorded run in the Rerun viewer (RUN=<run-id>; default: the newest)
+	@$(BIN)/python -m services.launcher.replay $(if $(RUN),--run $(RUN))
 
 logs: ## Follow the log of the running (or last) `make up` (recordings/up.log)
 	@test -f recordings/up.log || { echo "no recordings/up.log: run make up first"; exit 1; }

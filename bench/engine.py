@@ -2,7 +2,8 @@
 
 For each n the example pick-and-place task (three references) is built with n samples; the target
 is moved 15 cm and turned 90° about the vertical; the simulation then runs with the default
-parameters until its stop criterion holds or the wall-clock budget runs out.
+parameters until its stop criterion holds or the wall-clock budget runs out. The step cost is
+measured for both kernels (``EngineParams.kernel``), interleaved so that both see the same load.
 """
 
 from __future__ import annotations
@@ -15,27 +16,35 @@ import numpy as np
 from shared.engine import EngineParams, ParticleSimulation
 from shared.engine.equilibrium import solve_equilibrium
 from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.params import KERNELS
 
 SIZES = (100, 1_000, 10_000)
 
 
-def step_time(sim: ParticleSimulation, repeats: int) -> float:
-    """Median wall time [s] of one RK4 step, over ``repeats`` steps."""
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def step_times(sims: dict[str, ParticleSimulation], repeats: int) -> dict[str, float]:
+    """Median wall time [s] of one RK4 step of each simulation, over ``repeats`` steps taken in
+    turn (after one untimed step each: the first step after a scene change does more work)."""
+    times: dict[str, list[float]] = {name: [] for name in sims}
+    for sim in sims.values():
         sim.step()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+    for _ in range(repeats):
+        for name, sim in sims.items():
+            t0 = time.perf_counter()
+            sim.step()
+            times[name].append(time.perf_counter() - t0)
+    return {name: float(np.median(t)) for name, t in times.items()}
 
 
 def converge(n: int, budget_s: float) -> dict[str, Any]:
     """Steps and seconds to converge for ``n`` samples, within ``budget_s`` seconds."""
     demo = pick_and_place(n)
     scene = moved_target_scene(demo)
-    timing = ParticleSimulation(demo, EngineParams())
-    timing.set_scene(scene)
-    per_step = step_time(timing, repeats=20 if n <= 1_000 else 5)
+    timing: dict[str, ParticleSimulation] = {
+        k: ParticleSimulation(demo, EngineParams(kernel=k)) for k in KERNELS
+    }
+    for t in timing.values():
+        t.set_scene(scene)
+    per_step = step_times(timing, repeats=100 if n <= 1_000 else 10)
     sim = ParticleSimulation(demo, EngineParams())
     sim.set_scene(scene)
     t0 = time.perf_counter()
@@ -44,7 +53,8 @@ def converge(n: int, budget_s: float) -> dict[str, Any]:
     seconds = time.perf_counter() - t0
     return {
         "n": sim.demonstration.n,
-        "rk4_step_us": per_step * 1e6,
+        "rk4_step_us_numpy": per_step["numpy"] * 1e6,
+        "rk4_step_us_numba": per_step["numba"] * 1e6,
         "converged": sim.converged,
         "steps": sim.steps_since_change,
         "seconds": seconds,

@@ -3,6 +3,9 @@
 #
 #   {endpoint}    the hub's endpoint (launcher --endpoint, default tcp/127.0.0.1:7447)
 #   {recordings}  the recordings directory (launcher --recordings, default recordings)
+#   {run_id}      this run's id, new per make up: record to {recordings}/{run_id}/<service>.rrd
+#   {viewer}      a live Rerun viewer's host:port (make up VIEWER=...), empty when there is none
+# `make up MODE=simulate` (launcher --engine-mode) overrides the engine's --mode below.
 #
 # Keys are relative to the topic prefix (pbd/...), schemas are the SCHEMA tags of
 # shared/contract. tests/services/test_launcher_manifest.py checks that every subscription and
@@ -26,7 +29,8 @@ services:
 
   - name: engine
     module: services.engine
-    args: [--connect, "{endpoint}", --mode, solve]
+    args: [--connect, "{endpoint}", --mode, solve,
+           --run-id, "{run_id}", --recordings, "{recordings}", "--viewer={viewer}"]
     subscribes:
       scene/update: pbd.scene_update/1
     publishes:
@@ -39,22 +43,63 @@ services:
       engine/status: {request: null, reply: pbd.engine_status/1}
     queries: [demostore/get]
 
-  # A robot driver, once it exists, is one more entry:
-  # - name: robot
-  #   module: services.robot
-  #   args: [--connect, "{endpoint}"]
-  #   subscribes: {engine/trajectory: pbd.adapted_trajectory/1, robot/command: pbd.robot_command/1}
-  #   publishes: {robot/state: pbd.robot_state/1}
+  # The camera: with --source synthetic it renders the simulated world (deploy/perception/
+  # world.yml) whose objects `pbd scene move` moves, so `make up` needs no camera. For a real
+  # one: --source camera:0 with its calibration, extrinsics and marker map (docs/perception.md).
+  - name: perception
+    module: services.perception
+    args:
+      - --connect
+      - "{endpoint}"
+      - --source
+      - synthetic
+      - --camera
+      - deploy/perception/camera.yml
+      - --extrinsics
+      - deploy/perception/extrinsics.yml
+      - --markers
+      - deploy/perception/markers.yml
+      - --world
+      - deploy/perception/world.yml
+    subscribes:
+      engine/status: pbd.engine_status/1
+    publishes:
+      perception/references: pbd.reference_poses/1
+      scene/update: pbd.scene_update/1
+    queryables:
+      sim/world: {request: null, reply: pbd.scene_update/1}
+      sim/world/set: {request: pbd.scene_update/1, reply: pbd.scene_update/1}
+
+  # The arm: the kinematic simulator (--backend sim), resting at 0.45 m in front, 0.35 m up.
+  # It executes a trajectory on `pbd robot execute` (add --follow to execute every converged
+  # one), records teaching (`pbd teach`) and is moved by `pbd guide` (docs/messages.md).
+  - name: robot
+    module: services.robot
+    args: [--connect, "{endpoint}", --backend, sim]
+    subscribes:
+      engine/trajectory: pbd.adapted_trajectory/1
+      robot/command: pbd.robot_command/1
+    publishes:
+      robot/state: pbd.robot_state/1
+      robot/status: pbd.robot_status/1
+    queryables:
+      robot/status: {request: null, reply: pbd.robot_status/1}
+      robot/teach/start: {request: pbd.teach_start/1, reply: pbd.robot_status/1}
+      robot/teach/stop: {request: null, reply: pbd.demonstration/1}
+      robot/guide: {request: pbd.demonstration/1, reply: pbd.robot_status/1}
+    queries: [engine/trajectory]
 
 # Clients that are not started but publish and query while the services run.
 tools:
   - name: pbd
-    commands: [scene, demo, engine, watch, status]
+    commands: [scene, demo, engine, watch, status, robot, teach, guide]
     publishes:
       scene/update: pbd.scene_update/1
+      robot/command: pbd.robot_command/1
     subscribes:
       engine/trajectory: pbd.adapted_trajectory/1
       engine/status: pbd.engine_status/1
+      robot/state: pbd.robot_state/1
     queries:
       - engine/control/load
       - engine/scene
@@ -63,6 +108,12 @@ tools:
       - demostore/put
       - demostore/get
       - demostore/list
+      - sim/world
+      - sim/world/set
+      - robot/status
+      - robot/teach/start
+      - robot/teach/stop
+      - robot/guide
 
 # pbd commands run once every service is up, in order (PBD_CONNECT is the hub's endpoint).
 setup:

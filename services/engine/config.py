@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.params import EngineParams
@@ -24,6 +25,9 @@ class EngineConfig:
         chunk_s: simulation time slice between looks at the scene slot [s of CPU].
         query_timeout_s: how long a demostore query may take [s].
         params: the particle simulation's parameters.
+        run_id: the run to record into (``recordings/<run-id>/engine.rrd``); None: no recording.
+        recordings: root folder of the recordings.
+        viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
     """
 
     connect: tuple[str, ...] = ()
@@ -35,3 +39,6 @@ class EngineConfig:
     chunk_s: float = 0.02
     query_timeout_s: float = 5.0
     params: EngineParams = field(default_factory=EngineParams)
+    run_id: str | None = None
+    recordings: Path = Path("recordings")
+    viewer: str | None = None

@@ -22,12 +22,14 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
 from shared.contract.codec import DecodeError, decode
 from shared.contract.convert import demonstration_from_msg, reference_to_entry, scene_from_msg
 from shared.contract.messages import AdaptedTrajectory, DemonstrationMsg, EngineStatus, SceneUpdate
+from shared.engine.equilibrium import solve_equilibrium
 from shared.engine.errors import EngineError, InvalidParameters, UnknownReference
 from shared.engine.params import EngineParams
 from shared.engine.simulation import ParticleSimulation
@@ -58,15 +60,6 @@ class _Loaded:
     loaded_at: float = field(default_factory=time.time)
 
 
-def solver_available() -> bool:
-    """Whether this checkout has the direct equilibrium solver (``mode: solve``)."""
-    try:
-        from shared.engine import equilibrium  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 class EngineCore:
     """One demonstration adapted online to the newest scene; not thread-safe (lock around it)."""
 
@@ -74,10 +67,8 @@ class EngineCore:
         self.params = params or EngineParams()
         if mode not in MODES:
             raise InvalidParameters(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-        if mode == "solve" and (not solver_available() or self.params.law != "linear"):
-            raise InvalidParameters(
-                "mode 'solve' needs shared.engine.equilibrium and law 'linear'; use 'simulate'"
-            )
+        if mode == "solve" and self.params.law != "linear":
+            raise InvalidParameters("mode 'solve' needs law 'linear'; use 'simulate'")
         self.mode = mode
         self.errors: Counter[str] = Counter()
         self.scenes_received = 0
@@ -155,34 +146,50 @@ class EngineCore:
         """Whether the simulation rests in the current scene."""
         return self._loaded is not None and self._loaded.sim.converged
 
-    def advance(self, budget_s: float) -> int:
+    def advance(
+        self, budget_s: float, on_step: Callable[[ParticleSimulation, bool], None] | None = None
+    ) -> int:
         """Work towards the equilibrium for about ``budget_s`` [s] of CPU; return the steps taken.
 
         Always takes at least one step when there is work, so progress never stalls on a slow
-        machine. Stops early at convergence or when ``params.max_steps`` ran out.
+        machine. Stops early at convergence or when ``params.max_steps`` ran out. ``on_step(sim,
+        last)`` is called after every RK4 step (the recording: one row per iteration), ``last``
+        True when the scene's work ends with it (converged or out of steps); the direct solve of
+        ``solve`` mode is not a step.
         """
         lo = self._loaded
         if lo is None or not self.needs_work:
             return 0
         if lo.solve_pending:
             lo.solve_pending = False
-            from shared.engine.equilibrium import solve_equilibrium
-
             solve_equilibrium(lo.sim)  # not converged: the simulation below continues from it
         deadline = time.perf_counter() + budget_s
         steps = 0
-        while not lo.sim.converged:
+        # converged is evaluated once per step: it recomputes the kinetic energy each time.
+        converged = lo.sim.converged
+        while not converged:
             lo.sim.step()
             steps += 1
-            if lo.sim.steps_since_change >= self.params.max_steps:
-                lo.exhausted = True
-                break
-            if time.perf_counter() >= deadline:
+            converged = lo.sim.converged
+            lo.exhausted = not converged and lo.sim.steps_since_change >= self.params.max_steps
+            if on_step is not None:
+                on_step(lo.sim, converged or lo.exhausted)
+            if lo.exhausted or time.perf_counter() >= deadline:
                 break
         self.revision += 1
         return steps
 
     # -- outputs -----------------------------------------------------------------------------
+
+    @property
+    def simulation(self) -> ParticleSimulation | None:
+        """The simulation of the loaded demonstration (for the recording), or None."""
+        return None if self._loaded is None else self._loaded.sim
+
+    @property
+    def scene(self) -> SceneUpdate | None:
+        """The last applied scene update, None before any (or when idle)."""
+        return None if self._loaded is None else self._loaded.scene
 
     @property
     def demo_name(self) -> str | None:

@@ -1,4 +1,5 @@
-"""Latest-wins hand-over between a Zenoh callback and a worker thread, and a rate limiter.
+"""Latest-wins hand-over between a Zenoh callback and a worker thread, a rate limiter, and a
+throttle for repeated warnings.
 
 A scene stream can arrive far faster than the simulation can use it (a burst of 1,000 updates
 takes the hub milliseconds). Queueing them would make the engine answer ever older scenes; the
@@ -7,6 +8,7 @@ slot keeps only the newest one, so whatever the worker picks up next is the curr
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from typing import Generic, TypeVar
@@ -77,3 +79,20 @@ class RateLimiter:
     def mark(self, now: float | None = None) -> None:
         """Record that an event happened at ``now`` (monotonic time [s])."""
         self._last = time.monotonic() if now is None else now
+
+
+class Throttle:
+    """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
+    rate, and the same complaint 30 times a second would drown the log."""
+
+    def __init__(self, logger: logging.Logger, period_s: float = 5.0) -> None:
+        self.logger = logger
+        self.period_s = period_s
+        self._last: dict[str, float] = {}
+
+    def warn(self, kind: str, message: str) -> None:
+        """Log ``message`` unless a warning of ``kind`` went out less than ``period_s`` ago."""
+        now = time.monotonic()
+        if now - self._last.get(kind, -float("inf")) >= self.period_s:
+            self._last[kind] = now
+            self.logger.warning("%s", message)

@@ -10,7 +10,8 @@ Threads and why:
   happen on a queryable's callback thread (the next query would time out meanwhile);
 - the ``scene``, ``trajectory`` and ``status`` queryables answer at once from the core, under
   the lock.
-One lock guards the :class:`EngineCore`; the worker holds it for one chunk at a time.
+One lock guards the :class:`EngineCore` and the :class:`EngineRecording`; the worker holds it
+for one chunk at a time, and the recording logs each step inside that chunk (recording.py).
 """
 
 from __future__ import annotations
@@ -39,24 +40,10 @@ from shared.engine.errors import EngineError
 
 from .config import EngineConfig
 from .core import EngineCore, SceneOutcome
-from .latest import LatestSlot, RateLimiter
+from .latest import LatestSlot, RateLimiter, Throttle
+from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")
-
-
-class _Throttle:
-    """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
-    rate, and the same complaint 30 times a second would drown the log."""
-
-    def __init__(self, period_s: float = 5.0) -> None:
-        self.period_s = period_s
-        self._last: dict[str, float] = {}
-
-    def warn(self, kind: str, message: str) -> None:
-        now = time.monotonic()
-        if now - self._last.get(kind, -float("inf")) >= self.period_s:
-            self._last[kind] = now
-            log.warning("%s", message)
 
 
 def _reply(query_: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
@@ -77,8 +64,15 @@ def _error(code: str, message: str) -> bytes:
 class EngineService:
     """Wires an :class:`EngineCore` to a session; :meth:`start`, then :meth:`shutdown`."""
 
-    def __init__(self, core: EngineCore, session: zenoh.Session, config: EngineConfig) -> None:
+    def __init__(
+        self,
+        core: EngineCore,
+        session: zenoh.Session,
+        config: EngineConfig,
+        recording: EngineRecording | None = None,
+    ) -> None:
         self.core = core
+        self.recording = recording or EngineRecording(None, per_step=False)
         self.session = session
         self.config = config
         self.topics = Topics(config.prefix)
@@ -86,7 +80,7 @@ class EngineService:
         self.scenes: LatestSlot[bytes] = LatestSlot()
         self.loads: queue.Queue[tuple[zenoh.Query, bytes] | None] = queue.Queue(16)
         self._stop = threading.Event()
-        self._throttle = _Throttle()
+        self._throttle = Throttle(log)
         self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
         self._worker = threading.Thread(target=self._work, name="engine-worker")
         # A daemon: a demostore query may take query_timeout_s, longer than a stop may.
@@ -124,6 +118,8 @@ class EngineService:
             self._worker.join()
         if self._controller.is_alive():
             self._controller.join(0.5)
+        with self.lock:  # the control worker may still be finishing a load
+            self.recording.close()
 
     # -- callbacks (Zenoh threads: return quickly) -------------------------------------------
 
@@ -172,10 +168,12 @@ class EngineService:
             if taken is not None:
                 with self.lock:
                     outcome = self.core.handle_scene(*taken)
+                    if outcome.applied:
+                        self.recording.scene_applied(self.core.scene, self.core.simulation)
                 self._log_scene(outcome)
             with self.lock:
                 if self.core.needs_work:
-                    self.core.advance(self.config.chunk_s)
+                    self._advance()
                 busy = self.core.needs_work
                 revision = self.core.revision
             now = time.monotonic()
@@ -191,6 +189,15 @@ class EngineService:
                 pending = revision != published
                 next_status = last_status + self.config.heartbeat_s - now
                 self.scenes.wait(limiter.wait_s(now) if pending else max(next_status, 0.0))
+
+    def _advance(self) -> None:
+        """One chunk of simulation, recorded step by step (call under the lock)."""
+        rec = self.recording
+        on_step = rec.stepped if rec.enabled and rec.per_step else None
+        self.core.advance(self.config.chunk_s, on_step)
+        sim = self.core.simulation
+        if rec.enabled and sim is not None:
+            rec.advanced(sim, self.core.converged, self.core.exhausted)
 
     def _publish(self, status_only: bool = False) -> None:
         now = time.time()
@@ -250,6 +257,7 @@ class EngineService:
         try:
             with self.lock:
                 self.core.load(demo)
+                self.recording.demonstration_loaded(demo, self.core.simulation)
         except EngineError as exc:
             return self._refuse_load("invalid_demo", "bad_request", f"load {ref.name!r}: {exc}")
         log.info("loaded %r version %d (%d samples)", demo.name, demo.version, demo.times.size)
@@ -274,7 +282,10 @@ def run(config: EngineConfig, stop: threading.Event) -> None:
     if session is None:
         return
     with session:
-        service = EngineService(core, session, config)
+        recording = EngineRecording.open(
+            config.run_id, config.recordings, config.viewer, per_step=config.mode == "simulate"
+        )
+        service = EngineService(core, session, config, recording)
         service.start()
         try:
             # Declared last: whoever sees the token can query and publish to the engine at once.

@@ -1,4 +1,5 @@
-"""``python -m services.launcher [--endpoint E] [--recordings DIR]`` (``make up``), ``--down``."""
+"""``python -m services.launcher [--endpoint E] [--recordings DIR] [--run-id ID]
+[--viewer HOST:PORT] [--engine-mode simulate|solve]`` (``make up``), ``--down``."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import psutil
 import zenoh
 
 from shared.cli.registry import load_commands
+from shared.recording import new_run_id
+from shared.recording.recorder import is_run_id, viewer_url
 
 from .launcher import LaunchConfig, run
 from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
@@ -41,13 +44,36 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         metavar="S",
         help="seconds from SIGTERM to SIGKILL per service",
     )
+    parser.add_argument(
+        "--run-id", help="the run's id (default: a new one, the UTC time: 20261213T222300.123Z)"
+    )
+    parser.add_argument(
+        "--viewer",
+        metavar="HOST:PORT",
+        help="the services also stream to a live Rerun viewer there (make up VIEWER=...)",
+    )
+    parser.add_argument(
+        "--engine-mode",
+        choices=("simulate", "solve"),
+        help="override the engine's --mode (make up MODE=simulate records every RK4 step)",
+    )
     parser.add_argument("--down", action="store_true", help="stop the launcher running here")
     args = parser.parse_args(argv)
+    if args.run_id is not None and not is_run_id(args.run_id):
+        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
+    if args.viewer is not None:
+        try:
+            viewer_url(args.viewer)
+        except ValueError as exc:
+            parser.error(str(exc))
     config = LaunchConfig(
         endpoint=args.endpoint,
         recordings=args.recordings,
         manifest=args.manifest,
         stop_timeout_s=args.stop_timeout,
+        run_id=args.run_id or new_run_id(),
+        viewer=args.viewer,
+        engine_mode=args.engine_mode,
     )
     return config, args.down
 

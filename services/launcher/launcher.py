@@ -5,6 +5,11 @@ once its liveliness token ``<prefix>/alive/<name>`` is visible; then the setup `
 On SIGINT/SIGTERM every child gets SIGTERM in reverse start order, and SIGKILL if it is still
 alive after ``stop_timeout_s``; a second signal kills every child at once. A child that exits
 on its own stops the others too: a half-running system is worse than a stopped one.
+
+Every ``make up`` is one run with one run id (:func:`shared.recording.new_run_id`): it reaches
+the services through the ``{run_id}`` placeholder of their manifest args (and ``PBD_RUN_ID`` in
+their environment), so each records to ``<recordings>/<run-id>/<service>.rrd`` under the same
+Rerun recording id (docs/recording.md).
 """
 
 from __future__ import annotations
@@ -16,7 +21,7 @@ import sys
 import threading
 import time
 from contextlib import redirect_stderr, redirect_stdout
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import FrameType
 
@@ -24,6 +29,7 @@ import zenoh
 
 from shared.contract.session import load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
+from shared.recording import new_run_id, rerun_disabled
 
 from .manifest import DEFAULT_MANIFEST, Manifest, Process
 from .procs import Child, LineWriter, Output
@@ -47,6 +53,11 @@ class LaunchConfig:
         start_timeout_s: longest wait for one child to come up [s].
         stop_timeout_s: SIGTERM to SIGKILL delay per child [s].
         prefix: topic prefix of the system.
+        run_id: this run's id, the ``{run_id}`` of the manifest (a new one per ``make up``).
+        viewer: a live Rerun viewer (``host:port``) for the services, the ``{viewer}`` of the
+            manifest; None gives ``""`` (record to files only).
+        engine_mode: overrides the engine's ``--mode`` (``make up MODE=simulate``); None keeps
+            the manifest's.
     """
 
     endpoint: str = "tcp/127.0.0.1:7447"
@@ -55,6 +66,9 @@ class LaunchConfig:
     start_timeout_s: float = 30.0
     stop_timeout_s: float = 5.0
     prefix: str = DEFAULT_PREFIX
+    run_id: str = field(default_factory=new_run_id)
+    viewer: str | None = None
+    engine_mode: str | None = None
 
     @property
     def pid_file(self) -> Path:
@@ -87,6 +101,7 @@ class Launcher:
             **os.environ,
             "PYTHONUNBUFFERED": "1",  # lines arrive as they are written, not at exit
             "PBD_CONNECT": config.endpoint,
+            "PBD_RUN_ID": config.run_id,
         }
 
     def say(self, text: str) -> None:
@@ -103,12 +118,22 @@ class Launcher:
         self.say(f"received {signal.Signals(signum).name}, stopping")
         self.stop.set()
 
-    def _argv(self, proc: Process) -> list[str]:
-        values = {"endpoint": self.config.endpoint, "recordings": str(self.config.recordings)}
-        return [sys.executable, "-m", str(proc.module), *(a.format(**values) for a in proc.args)]
+    def argv(self, proc: Process) -> list[str]:
+        """The command line of ``proc``: its manifest args with the placeholders filled in."""
+        c = self.config
+        values = {
+            "endpoint": c.endpoint,
+            "recordings": str(c.recordings),
+            "run_id": c.run_id,
+            "viewer": c.viewer or "",
+        }
+        args = [a.format(**values) for a in proc.args]
+        if proc.name == "engine" and c.engine_mode is not None:
+            args += ["--mode", c.engine_mode]  # argparse: the last --mode wins
+        return [sys.executable, "-m", str(proc.module), *args]
 
     def _start(self, proc: Process) -> Child:
-        child = Child(proc.name, self._argv(proc), self.output, REPO, self._env)
+        child = Child(proc.name, self.argv(proc), self.output, REPO, self._env)
         self.children.append(child)
         self.say(f"started {proc.name} (pid {child.pid})")
         return child
@@ -200,6 +225,13 @@ def run(config: LaunchConfig, manifest: Manifest, output: Output) -> int:
     signal.signal(signal.SIGINT, launcher.on_signal)
     signal.signal(signal.SIGTERM, launcher.on_signal)
     status = 0
+    if rerun_disabled():
+        launcher.say(f"run {config.run_id}: RERUN=off, not recording")
+    else:
+        folder = config.recordings / config.run_id
+        launcher.say(
+            f"run {config.run_id}: recording to {folder}/ (make replay RUN={config.run_id})"
+        )
     try:
         launcher.start_all()
         if not launcher.stop.is_set():

@@ -9,6 +9,7 @@ refuses to start from a manifest with problems.
 from __future__ import annotations
 
 import importlib
+import string
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,6 +22,9 @@ from shared.contract.topics import Topics
 
 #: The manifest `make up` uses.
 DEFAULT_MANIFEST = Path(__file__).resolve().parents[2] / "deploy" / "services.yaml"
+#: What the launcher fills into ``args``: the hub's endpoint, the recordings folder, this run's
+#: id, and the live viewer's ``host:port`` (empty when there is none).
+PLACEHOLDERS = frozenset({"endpoint", "recordings", "run_id", "viewer"})
 
 
 class ManifestError(ValueError):
@@ -39,7 +43,7 @@ class Queryable:
 class Process:
     """A service (started) or a tool (only declared): its name and its traffic.
 
-    Keys are relative to the topic prefix; ``args`` may hold ``{endpoint}`` and ``{recordings}``.
+    Keys are relative to the topic prefix; ``args`` may hold the :data:`PLACEHOLDERS`.
     """
 
     name: str
@@ -139,6 +143,14 @@ def _runnable(module: str | None) -> bool:
     return callable(getattr(entry, "main", None))
 
 
+def _placeholders(args: tuple[str, ...]) -> set[str]:
+    """The ``{name}`` fields used in ``args``."""
+    try:
+        return {f for a in args for _, f, _, _ in string.Formatter().parse(a) if f is not None}
+    except ValueError:  # an unmatched brace: str.format would fail on it too
+        return {"<unmatched brace>"}
+
+
 def problems(manifest: Manifest, pbd_commands: frozenset[str], prefix: str = "pbd") -> list[str]:
     """Everything wrong with ``manifest``, one line each (empty: it is sound).
 
@@ -177,6 +189,9 @@ def problems(manifest: Manifest, pbd_commands: frozenset[str], prefix: str = "pb
             f"{proc.name}: no pbd command {c!r}" for c in proc.commands if c not in pbd_commands
         ]
     for proc in manifest.started:
+        unknown = sorted(_placeholders(proc.args) - PLACEHOLDERS)
+        if unknown:
+            out.append(f"{proc.name}: args: unknown placeholder {{{unknown[0]}}}")
         if not _runnable(proc.module):
             out.append(f"{proc.name}: module {proc.module!r} has no __main__ with a main()")
     for step in manifest.setup:

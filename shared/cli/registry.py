@@ -42,6 +42,9 @@ COMMAND_MODULES: tuple[str, ...] = (
     "shared.cli.status",
     "shared.cli.perceive",
     "shared.cli.calibrate",
+    "shared.cli.robot",
+    "shared.cli.teach",
+    "shared.cli.guide",
 )
 
 

@@ -4,6 +4,10 @@
 engine's current scene, and return once the engine reports that it adapts to it. ``move`` starts
 from the scene the engine holds (asked on its ``scene`` queryable), so the other references keep
 their current poses.
+
+While a simulated camera runs (``make up``: perception with the synthetic source), ``set`` and
+``move`` place the objects in the simulated world instead and wait until the engine's scene,
+now perceived, follows (:mod:`shared.cli.simulation`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from shared.contract.session import has_subscribers, request
 from shared.contract.topics import Topics
 from shared.formats import FormatError, read_scene
 
-from . import hub
+from . import hub, simulation
 from .console import UsageError, warn
 from .registry import Command
 
@@ -129,6 +133,29 @@ def _move(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
     )
 
 
+def _simulated(
+    args: argparse.Namespace, session: zenoh.Session, topics: Topics, current: SceneUpdate
+) -> int:
+    """``set``/``move`` with a simulated camera: move the objects in the simulated world."""
+    if args.action == "set":
+        msg = _set(args, current)
+        if msg.robot_start is not None or msg.obstacles:
+            warn(
+                f"{args.scene}: robot_start, obstacles: ignored; the simulated camera sees objects"
+            )
+        refs = msg.references
+    else:
+        moved = _move(args, simulation.world(session, topics, args.timeout))
+        refs = tuple(r for r in moved.references if r.id == args.ref)
+    scene, off_m, off_rad = simulation.place(session, topics, refs, current, args.timeout)
+    print(
+        f"{', '.join(r.id for r in refs)} moved in the simulated world; the engine adapts to the "
+        f"perceived scene {scene.seq} ({off_m * 1000:.1f} mm, {np.degrees(off_rad):.2f} deg "
+        "from the request)"
+    )
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Show, set or move; the last two wait until the engine adapts to the new scene."""
     if args.action == "set":
@@ -138,6 +165,8 @@ def run(args: argparse.Namespace) -> int:
         if args.action == "show":
             _show(current)
             return 0
+        if simulation.running(session, topics):
+            return _simulated(args, session, topics, current)
         msg = _set(args, current) if args.action == "set" else _move(args, current)
         _publish(session, topics, msg, args.timeout)
     print(f"scene {msg.seq} sent; the engine adapts to it (pbd watch shows the progress)")

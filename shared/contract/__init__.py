@@ -20,6 +20,7 @@ from .messages import (
     RobotState,
     SceneUpdate,
 )
+from .robot_api import RobotStatus, TeachStart
 from .topics import Topics
 
 #: Every top-level message class, by schema tag (the round-trip test covers each one).
@@ -37,6 +38,8 @@ MESSAGE_TYPES: dict[str, type] = {
         DemoRef,
         DemoCatalog,
         DemoDeleted,
+        RobotStatus,
+        TeachStart,
     )
 }
 
@@ -57,7 +60,9 @@ __all__ = [
     "ReferencePoses",
     "RobotCommand",
     "RobotState",
+    "RobotStatus",
     "SceneUpdate",
+    "TeachStart",
     "Topics",
     "decode",
     "encode",

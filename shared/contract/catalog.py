@@ -18,6 +18,7 @@ from .messages import (
     RobotState,
     SceneUpdate,
 )
+from .robot_api import RobotStatus, TeachStart
 from .topics import Topics
 
 
@@ -38,6 +39,7 @@ def stream_schemas(topics: Topics) -> dict[str, str]:
         topics.engine_status(): EngineStatus.SCHEMA,
         topics.robot_state(): RobotState.SCHEMA,
         topics.robot_command(): RobotCommand.SCHEMA,
+        topics.robot_status(): RobotStatus.SCHEMA,
     }
 
 
@@ -54,4 +56,12 @@ def query_schemas(topics: Topics) -> dict[str, QuerySchemas]:
         topics.demostore("get"): QuerySchemas(ref, demo),
         topics.demostore("list"): QuerySchemas(None, DemoCatalog.SCHEMA),
         topics.demostore("delete"): QuerySchemas(ref, DemoDeleted.SCHEMA),
+        # The simulated world of perception's synthetic camera (docs/perception.md).
+        topics.sim_world(): QuerySchemas(None, SceneUpdate.SCHEMA),
+        topics.sim_world_set(): QuerySchemas(SceneUpdate.SCHEMA, SceneUpdate.SCHEMA),
+        # The robot service (services/robot): status for late joiners, teaching, the sim hand.
+        topics.robot_status(): QuerySchemas(None, RobotStatus.SCHEMA),
+        topics.robot_teach("start"): QuerySchemas(TeachStart.SCHEMA, RobotStatus.SCHEMA),
+        topics.robot_teach("stop"): QuerySchemas(None, demo),
+        topics.robot_guide(): QuerySchemas(demo, RobotStatus.SCHEMA),
     }

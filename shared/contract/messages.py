@@ -68,16 +68,20 @@ class SceneUpdate:
 class Observation:
     """One reference as perception sees it: ``pose`` is required when ``seen``.
 
-    When not seen, ``pose`` is the last known pose, or None if it was never seen.
+    When not seen, ``pose`` is the last known pose, or None if it was never seen. ``stamp``
+    (optional, added in version 1) is the source time of the frame ``pose`` was measured in.
     """
 
     id: str
     seen: bool
     pose: Array | None = None  # (7,) in the world frame
+    stamp: float | None = None  # [s] Unix time of the pose's frame; None: never seen/unknown
 
     def __post_init__(self) -> None:
         _set(self, "id", f.text(self.id, "id"))
         _set(self, "seen", f.flag(self.seen, f"observation {self.id!r} seen"))
+        if self.stamp is not None:
+            _set(self, "stamp", f.real(self.stamp, f"observation {self.id!r} stamp", minimum=0.0))
         if self.pose is not None:
             _set(self, "pose", f.poses(self.pose, f"observation {self.id!r} pose", rows=False))
         elif self.seen:

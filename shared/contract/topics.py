@@ -13,6 +13,11 @@ argument. The tree (docs/messages.md lists who publishes and who subscribes)::
     <prefix>/demostore/{put,get,list,delete}                    queryables
     <prefix>/robot/state                   RobotState           publish
     <prefix>/robot/command                 RobotCommand         publish
+    <prefix>/robot/status                  RobotStatus          publish, and queryable (latest)
+    <prefix>/robot/teach/{start,stop}      TeachStart → RobotStatus, → DemonstrationMsg
+    <prefix>/robot/guide                   DemonstrationMsg → RobotStatus  queryable (sim only)
+    <prefix>/sim/world                     → SceneUpdate        queryable (the simulated world)
+    <prefix>/sim/world/set                 SceneUpdate → SceneUpdate  queryable (move objects)
     <prefix>/alive/<service>               liveliness token
 """
 
@@ -25,6 +30,9 @@ DEFAULT_PREFIX = "pbd"
 
 #: The demostore's operations, one queryable each.
 DEMOSTORE_OPS = ("put", "get", "list", "delete")
+
+#: The robot service's teaching operations, one queryable each.
+TEACH_OPS = ("start", "stop")
 
 # A chunk is non-empty and free of Zenoh's wildcard and reserved characters.
 _CHUNK = re.compile(r"[^/*$?#\s]+")
@@ -87,6 +95,28 @@ class Topics:
     def robot_command(self) -> str:
         """Commands to the robot driver."""
         return self._key("robot", "command")
+
+    def sim_world(self) -> str:
+        """Queryable of the simulated world (perception ``--source synthetic``): its objects."""
+        return self._key("sim", "world")
+
+    def sim_world_set(self) -> str:
+        """Queryable of the simulated world: place objects (``pbd scene move`` in simulation)."""
+        return self._key("sim", "world", "set")
+
+    def robot_status(self) -> str:
+        """The robot service's status (motion, task, recording, refusals)."""
+        return self._key("robot", "status")
+
+    def robot_teach(self, op: str) -> str:
+        """Queryable of the robot service: ``start`` or ``stop`` recording a demonstration."""
+        if op not in TEACH_OPS:
+            raise ValueError(f"teach operation {op!r}: one of {', '.join(TEACH_OPS)}")
+        return self._key("robot", "teach", op)
+
+    def robot_guide(self) -> str:
+        """Queryable of the robot service: move the simulated arm along a path by hand."""
+        return self._key("robot", "guide")
 
     def alive(self, service: str) -> str:
         """Liveliness token of ``service`` (one chunk, e.g. ``"demostore"``)."""

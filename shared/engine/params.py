@@ -16,6 +16,11 @@ FORCE_LAWS: tuple[ForceLaw, ...] = ("paper", "linear")
 #: continuous at the cut.
 CollisionLaw = Literal["paper", "shifted"]
 COLLISION_LAWS: tuple[CollisionLaw, ...] = ("paper", "shifted")
+#: Implementations of the RK4 step. ``numpy``: the simple reference (:mod:`.integrator`,
+#: :mod:`.potentials`); ``numba``: the same maths compiled into one call (:mod:`.fast`), ~10× faster
+#: at n = 1,000, equal to rounding, falling back to numpy (with a warning) where numba fails.
+Kernel = Literal["numpy", "numba"]
+KERNELS: tuple[Kernel, ...] = ("numpy", "numba")
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,8 @@ class EngineParams:
         max_steps: step budget of one adaptation.
         min_sample_distance: neighbouring samples closer than this [m] (and not rotated, and with
             equal gripper and extra fields) are removed before linking (IV-A).
+        kernel: implementation of :meth:`ParticleSimulation.step`; both give the same states to
+            rounding (tests/engine/test_fast.py), numba is the faster.
     """
 
     law: ForceLaw = "linear"
@@ -62,6 +69,7 @@ class EngineParams:
     tol: float = 1e-5
     max_steps: int = 100_000
     min_sample_distance: float = 1e-9
+    kernel: Kernel = "numba"
 
     def __post_init__(self) -> None:
         if self.law not in FORCE_LAWS:
@@ -71,9 +79,13 @@ class EngineParams:
                 f"collision_law must be one of {', '.join(COLLISION_LAWS)}, "
                 f"got {self.collision_law!r}"
             )
+        if self.kernel not in KERNELS:
+            raise InvalidParameters(
+                f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}"
+            )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("law", "collision_law", "start_link") or value is None:
+            if f.name in ("law", "collision_law", "start_link", "kernel") or value is None:
                 continue
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")

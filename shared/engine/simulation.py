@@ -19,6 +19,7 @@ import time
 import numpy as np
 from numpy.typing import NDArray
 
+from . import fast
 from .errors import UnknownReference
 from .integrator import State, rk4_step
 from .links import Links, build_links
@@ -44,6 +45,13 @@ class ParticleSimulation:
         zeros = np.zeros((self.demonstration.n, 3))
         self.state = State(p=poses[:, :3].copy(), q=poses[:, 3:].copy(), v=zeros, w=zeros.copy())
         self._link_forces = LinkForces(self.links, self.params)
+        # The compiled step (params.kernel == "numba"), None for the numpy reference or when numba
+        # is unusable here (fast.available() has then logged why).
+        self._fast = (
+            fast.FastKernel(self.links, self.params)
+            if self.params.kernel == "numba" and fast.available()
+            else None
+        )
         self.spectrum: Spectrum = spectrum(self.demonstration.n, self.links, self.params)
         self.damping = (
             auto_damping(self.spectrum) if self.params.damping is None else self.params.damping
@@ -148,16 +156,39 @@ class ParticleSimulation:
     def step(self) -> None:
         """Advance the simulation by one RK4 step of ``params.dt``."""
         t0 = time.perf_counter()
-        if self._accel is None:
-            self._accel = self._dynamics(self.state)
-        self.state = rk4_step(self.state, self.dt, self._dynamics, self._accel)
-        F, tau = self.forces(self.state)
-        c = self.damping
-        self._accel = (F - c * self.state.v, tau - c * self.state.w)
-        self._update_residuals(F, tau)
+        if self._fast is not None:
+            self._step_fast()
+        else:
+            if self._accel is None:
+                self._accel = self._dynamics(self.state)
+            self.state = rk4_step(self.state, self.dt, self._dynamics, self._accel)
+            F, tau = self.forces(self.state)
+            c = self.damping
+            self._accel = (F - c * self.state.v, tau - c * self.state.w)
+            self._update_residuals(F, tau)
         self.steps_since_change += 1
         self.total_steps += 1
         self._seconds += time.perf_counter() - t0
+
+    def _step_fast(self) -> None:
+        """:meth:`step` in one compiled call (:mod:`.fast`): same maths, same order."""
+        kernel = self._fast
+        assert kernel is not None
+        s = self.state
+        if self._accel is None:
+            F0, tau0 = kernel.forces(s.p, s.q, self._slot_poses, self._obstacles)
+            self._accel = (F0 - self.damping * s.v, tau0 - self.damping * s.w)
+        (p, q, v, w), _, accel, largest, norm_f, norm_tau = kernel.step(
+            (s.p, s.q, s.v, s.w),
+            self._accel,
+            self.dt,
+            self.damping,
+            self._slot_poses,
+            self._obstacles,
+        )
+        self.state = State(p=p, q=q, v=v, w=w)
+        self._accel = accel
+        self._set_residuals(largest, norm_f, norm_tau)
 
     def set_rest_state(self, p: Array, q: Array) -> None:
         """Put the particles at rest at positions ``p`` (n, 3) and orientations ``q`` (n, 4).
@@ -174,16 +205,17 @@ class ParticleSimulation:
 
     def _update_residuals(self, F: Array, tau: Array) -> None:
         """The stop test's residual and distance, from the forces at the current state."""
-        self._residual = float(
-            max(np.max(np.linalg.norm(F, axis=1)), np.max(np.linalg.norm(tau, axis=1)))
-        )
+        largest = max(np.max(np.linalg.norm(F, axis=1)), np.max(np.linalg.norm(tau, axis=1)))
+        self._set_residuals(float(largest), float(np.linalg.norm(F)), float(np.linalg.norm(tau)))
+
+    def _set_residuals(self, largest: float, norm_f: float, norm_tau: float) -> None:
+        """Residual (largest |F| or |τ| of a sample) and distance from the force norms ‖F‖, ‖τ‖."""
+        self._residual = largest
         # ‖x − x*‖ ≤ ‖A⁻¹‖·‖F‖ = ‖F‖/λ_min for the linearised chain: a distance [m, rad].
         floor = 1e-12
-        self._distance = float(
-            max(
-                np.linalg.norm(F) / max(self.spectrum.pos_min, floor),
-                np.linalg.norm(tau) / max(self.spectrum.rot_min, floor),
-            )
+        self._distance = max(
+            norm_f / max(self.spectrum.pos_min, floor),
+            norm_tau / max(self.spectrum.rot_min, floor),
         )
 
     @property

@@ -25,7 +25,9 @@ from shared.contract import (
     ReferencePoses,
     RobotCommand,
     RobotState,
+    RobotStatus,
     SceneUpdate,
+    TeachStart,
     decode,
     encode,
 )
@@ -108,6 +110,20 @@ EXAMPLES: list[Any] = [
     DemoRef("pour"),
     DemoCatalog((DemoInfo("pour", 3, 2, T0), DemoInfo("wipe", 1, 1, T0))),
     DemoDeleted("pour", (1, 3)),
+    RobotStatus(
+        "executing",
+        T0,
+        "sim",
+        task="execute",
+        demo_name="pour",
+        scene_seq=3,
+        progress=1.5,
+        duration=4.0,
+        command_seq=7,
+        errors={"infeasible": 1},
+    ),
+    RobotStatus("idle", T0, "mock", teaching="wipe", error="demo 'x': 3 unreachable"),
+    TeachStart("wipe", (ReferenceEntry("cup", random_poses(1)[0], 0.04),), T0),
 ]
 
 

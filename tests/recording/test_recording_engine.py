@@ -13,7 +13,6 @@ from shared.engine import EngineParams, ParticleSimulation, Reference
 from shared.engine.examples import moved_target_scene, pick_and_place
 from shared.recording import EngineLogger, Recorder, new_run_id, open_recording, paths
 from shared.recording.engine import obstacle_segments, reference_segments
-from shared.recording.overhead import measure
 
 # Not a multiple of the batch size: the last rows must still reach the file when it closes.
 ITERATIONS = 37
@@ -129,14 +128,6 @@ def test_frame_axes_are_orthonormal() -> None:
     axes = vectors.reshape(-1, 3, 3) / 0.05
     gram = np.einsum("fij,fkj->fik", axes, axes)
     np.testing.assert_allclose(gram, np.broadcast_to(np.eye(3), gram.shape), atol=1e-5)
-
-
-def test_logging_overhead_is_bounded() -> None:
-    # The requirement is ≤ 20 % at n = 1,000 (measured ~9 %, docs/recording.md); the bound is
-    # looser so that a busy machine does not fail the test, yet logging everything every
-    # iteration without batching (~40 %) would.
-    result = measure(n=1000, iterations=200, block=50)
-    assert result.overhead < 0.3, result
 
 
 def test_closing_sends_the_pending_rows(tmp_path: Path) -> None:

@@ -15,11 +15,14 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import psutil
 import pytest
 from engine_stack import TOPICS, Collector, example, target_error
+from scipy.spatial.transform import Rotation
 from service_procs import REPO, START_TIMEOUT_S, client_session, free_port, wait_until
 
+from services.launcher.manifest import DEFAULT_MANIFEST, load_manifest
 from shared.cli.main import main as pbd
 from shared.contract.demostore_api import DemoCatalog
 from shared.contract.messages import SceneUpdate
@@ -93,7 +96,7 @@ def test_make_up_adapts_a_moved_cup_online_and_ctrl_c_leaves_nothing_behind(
     up = launch()
     wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
     pids = [c.pid for c in up.children()]
-    assert len(pids) == 3, up.output()
+    assert len(pids) == len(load_manifest(DEFAULT_MANIFEST).started), up.output()
     assert (up.recordings / "launcher.pid").read_text().strip() == str(up.proc.pid)
     with client_session(up.endpoint) as session:
         catalog = request(session, TOPICS.demostore("list"), None, DemoCatalog, 10.0)
@@ -102,15 +105,21 @@ def test_make_up_adapts_a_moved_cup_online_and_ctrl_c_leaves_nothing_behind(
         argv = ["scene", "move", "cup", "--xyz", "0.59", "-0.03", "0.045", "--rpy", "0", "0", "120"]
         assert pbd([*argv, "--connect", up.endpoint]) == 0
         scene = request(session, TOPICS.engine_scene(), None, SceneUpdate, 10.0)
+        # The scene comes from the synthetic camera (perception): the move placed the cup in
+        # the simulated world, and the engine adapts to the scene perceived since.
         arrived, final = collector.wait(
-            lambda c: next(((t, m) for t, m in c.trajectories if m.converged), None),
+            lambda c: next(
+                ((t, m) for t, m in c.trajectories if m.converged and m.scene_seq >= scene.seq),
+                None,
+            ),
             START_TIMEOUT_S,
             "a converged trajectory",
         )
         collector.close()
-    assert final.scene_seq == scene.seq == 1
+    moved = np.array([0.59, -0.03, 0.045, *Rotation.from_euler("z", 120, degrees=True).as_quat()])
     cup = next(r for r in scene.references if r.id == "cup")
-    assert target_error(example(), "cup", cup.pose, final.poses) <= 1e-3
+    assert np.linalg.norm(cup.pose[:3] - moved[:3]) <= 5e-3  # the camera's error: ~0.1-1 mm
+    assert target_error(example(), "cup", moved, final.poses) <= 3e-3
     print(f"scene move → converged trajectory: {(arrived - final.source_time) * 1000:.0f} ms")
 
     start = time.monotonic()

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from engine_stack import example, moved_scene, target_error
 
-from services.engine.core import EngineCore, solver_available
+from services.engine.core import EngineCore
 from services.engine.latest import LatestSlot, RateLimiter
 from shared.contract.codec import encode
 from shared.contract.convert import demonstration_to_msg
@@ -115,7 +115,6 @@ def test_a_demonstration_the_engine_cannot_adapt_leaves_the_loaded_one(
     assert core.demo_name == demo.name
 
 
-@pytest.mark.skipif(not solver_available(), reason="no shared.engine.equilibrium here")
 def test_solve_mode_reaches_the_equilibrium_in_one_advance(demo: Demonstration) -> None:
     core = loaded(demo, "solve")
     scene = moved_scene(demo, "cup", MOVED_CUP, 120.0, seq=1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import pytest
@@ -23,7 +24,9 @@ PBD_COMMANDS = frozenset(c.name for c in load_commands())
 def test_the_deployed_manifest_is_sound() -> None:
     manifest = load_manifest(DEFAULT_MANIFEST)
     assert problems(manifest, PBD_COMMANDS) == []
-    assert [p.name for p in manifest.started] == ["hub", "demostore", "engine"]
+    assert [p.name for p in manifest.started][:3] == ["hub", "demostore", "engine"]
+    assert "perception" in [p.name for p in manifest.started]
+    assert "robot" in [p.name for p in manifest.started]
     engine = manifest.services[1]
     assert engine.subscribes == {"scene/update": "pbd.scene_update/1"}
     assert manifest.setup[0][:2] == ("demo", "import")
@@ -40,10 +43,19 @@ def test_every_kind_of_mistake_is_reported() -> None:
         queries=("robot/calibrate",),  # nobody answers it
         commands=("fly",),
     )
+    # The broken robot replaces the real one, and no tool commands or queries a robot.
+    tools = tuple(
+        dataclasses.replace(
+            t,
+            publishes={k: v for k, v in t.publishes.items() if not k.startswith("robot/")},
+            queries=tuple(q for q in t.queries if not q.startswith("robot/")),
+        )
+        for t in sound.tools
+    )
     broken = Manifest(
         hub=sound.hub,
-        services=(*sound.services, robot),
-        tools=sound.tools,
+        services=(*(s for s in sound.services if s.name != "robot"), robot),
+        tools=tools,
         setup=(("teleport", "x"),),
     )
     found = problems(broken, PBD_COMMANDS)

@@ -1,0 +1,235 @@
+"""What the engine service records to Rerun, and the rule that recording never stops the engine.
+
+:class:`EngineRecording` turns the engine's events into :class:`~shared.recording.EngineLogger`
+calls (docs/recording.md):
+
+- on load: the demonstration (static) and a ``demonstration loaded`` event;
+- on every applied scene: a ``scene <seq> applied`` event, stamped with the scene's source time;
+- ``simulate`` mode: every RK4 step, on the ``iteration`` timeline (``sim.total_steps``) and on
+  ``source_time`` (the source time of the scene the step adapts to);
+- ``solve`` mode: one row per solve, the equilibrium, once the scene has converged; the
+  relaxation towards it is only recorded in ``simulate`` mode;
+- ``converged`` (or ``step budget ran out``) once per scene.
+
+Cost. The RK4 step takes ~0.5 ms at n = 1,000 with the compiled kernel, so the logger's
+defaults (heavy parts every 10th iteration, batches of 10) would slow the loop by ~50 %. Here the
+per-iteration rows go out in batches of :data:`BATCH` and the heavy parts (particles, frames,
+links) at most every :data:`HEAVY_PERIOD_S` of wall clock, plus after every event and at the
+scene's last step, so their cost is bounded per second, not per step. Pending rows are sent
+about every :data:`FLUSH_PERIOD_S` (checked after each chunk of work), so a live viewer lags by
+about that, however fast the steps.
+
+Iterations must grow over the whole run, but ``sim.total_steps`` restarts with a new
+demonstration and does not move in ``solve`` mode (the solver takes no steps), so each row gets
+``max(sim.total_steps, previous + 1)``. In simulate mode that *is* ``sim.total_steps``.
+
+Any exception from rerun (a full disk, a bug) is logged once as a warning and recording stops;
+the engine goes on serving. Every method is called under the service's lock, so the logger, which
+is not thread-safe, sees one caller at a time.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import ParamSpec
+
+from shared.contract.convert import reference_from_entry
+from shared.contract.messages import DemonstrationMsg, SceneUpdate
+from shared.engine.model import Reference
+from shared.engine.simulation import ParticleSimulation
+from shared.recording import EngineLogger, Recorder, open_recording
+
+log = logging.getLogger("services.engine.recording")
+
+P = ParamSpec("P")
+
+#: The service's file in the run folder: ``<recordings>/<run-id>/engine.rrd``.
+SERVICE = "engine"
+#: Iterations per batch of the per-iteration rows (trajectory, energy, residual).
+BATCH = 200
+#: Shortest wall-clock time between two logs of the heavy parts [s].
+HEAVY_PERIOD_S = 0.1
+#: Longest wall-clock time rows wait in a batch while the engine works [s].
+FLUSH_PERIOD_S = 0.1
+
+
+def _guarded(method: Callable[P, None]) -> Callable[P, None]:
+    """Run ``method`` only while recording works; the first exception switches recording off."""
+
+    def wrapper(*args: P.args, **kwargs: P.kwargs) -> None:
+        self = args[0]
+        assert isinstance(self, EngineRecording)
+        if self.logger is None:
+            return
+        try:
+            method(*args, **kwargs)
+        except Exception as exc:  # never let the recording take the engine down
+            self.fail(exc)
+
+    wrapper.__doc__ = method.__doc__
+    return wrapper
+
+
+class EngineRecording:
+    """The engine's recording in one run; a no-op without a logger (``RERUN=off``, no run id,
+    or after a failure).
+
+    Args:
+        logger: the engine logger of the run's recorder, or None to record nothing.
+        per_step: True in ``simulate`` mode (a row per step), False in ``solve`` mode (a row
+            per converged solve).
+    """
+
+    def __init__(self, logger: EngineLogger | None, per_step: bool) -> None:
+        self.logger = logger if logger is not None and logger.recorder.enabled else None
+        self.per_step = per_step
+        self._last = -1  # the last iteration given a row
+        self._scene: SceneUpdate | None = None
+        self._obstacles: tuple[Reference, ...] = ()  # kept: the logger compares by identity
+        self._finished = False  # converged (or exhausted) was recorded for the current scene
+        self._heavy_due = True  # the next row logs the heavy parts (first row, after an event)
+        self._heavy_at = -float("inf")  # time.monotonic() of the last heavy parts [s]
+        self._flushed_at = time.monotonic()  # [s]
+
+    @classmethod
+    def open(
+        cls, run_id: str | None, root: Path, viewer: str | None, per_step: bool
+    ) -> EngineRecording:
+        """Open ``<root>/<run_id>/engine.rrd`` (and the live ``viewer``, if one listens there).
+
+        No ``run_id`` records nothing. A recording that cannot be opened is logged as a warning
+        and gives a no-op recording: the engine runs without one.
+        """
+        if run_id is None:
+            log.info("no --run-id: not recording")
+            return cls(None, per_step)
+        try:
+            recorder = open_recording(SERVICE, run_id, root, viewer)
+        except Exception as exc:
+            log.warning(
+                "cannot record run %s under %s (%s); running without recording", run_id, root, exc
+            )
+            return cls(None, per_step)
+        if recorder.enabled:
+            log.info("recording to %s", recorder.path)
+        return cls(EngineLogger(recorder, batch=BATCH), per_step)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether anything is still being recorded."""
+        return self.logger is not None
+
+    @property
+    def recorder(self) -> Recorder | None:
+        """The underlying recorder, None when not recording."""
+        return None if self.logger is None else self.logger.recorder
+
+    def fail(self, exc: BaseException) -> None:
+        """Stop recording after ``exc``: one warning, then every method is a no-op."""
+        log.warning(
+            "recording failed (%s: %s); the engine continues without it", type(exc).__name__, exc
+        )
+        logger, self.logger = self.logger, None
+        if logger is not None:
+            try:
+                logger.recorder.close()
+            except Exception as close_exc:  # the file may be what broke; nothing more to do
+                log.warning("closing the broken recording: %s", close_exc)
+
+    # -- events of the engine ----------------------------------------------------------------
+
+    @_guarded
+    def demonstration_loaded(self, demo: DemonstrationMsg, sim: ParticleSimulation | None) -> None:
+        """A demonstration was loaded into ``sim``: log it (static) and the event."""
+        assert self.logger is not None
+        if sim is None:
+            return
+        self.logger.log_demonstration(sim.demonstration)
+        self._scene, self._obstacles, self._finished = None, (), False
+        text = f"demonstration {demo.name!r} v{demo.version} loaded ({demo.times.size} samples)"
+        self.logger.log_event(text, self._peek(sim), time.time())
+        self._heavy_due = True
+
+    @_guarded
+    def scene_applied(self, scene: SceneUpdate | None, sim: ParticleSimulation | None) -> None:
+        """The engine now adapts to ``scene``: the event, stamped with its source time."""
+        assert self.logger is not None
+        if scene is None or sim is None:
+            return
+        self._scene = scene
+        self._obstacles = tuple(reference_from_entry(o) for o in scene.obstacles)
+        self._finished = False
+        self.logger.log_event(f"scene {scene.seq} applied", self._peek(sim), scene.source_time)
+        self._heavy_due = True
+
+    @_guarded
+    def stepped(self, sim: ParticleSimulation, last: bool = False) -> None:
+        """One RK4 step was taken (``simulate`` mode: a row; ``solve`` mode: nothing); ``last``:
+        the scene's work ends with it."""
+        if self.per_step:
+            self._row(sim, heavy=last)
+
+    @_guarded
+    def advanced(self, sim: ParticleSimulation, converged: bool, exhausted: bool) -> None:
+        """A chunk of work ended: record the end of the scene once (the equilibrium row in
+        ``solve`` mode, then the event)."""
+        assert self.logger is not None
+        if not (converged or exhausted):
+            if time.monotonic() - self._flushed_at >= FLUSH_PERIOD_S:
+                self._flush()
+            return
+        if self._finished:
+            return
+        self._finished = True
+        if not self.per_step:
+            self._row(sim, heavy=True)
+        seq = None if self._scene is None else self._scene.seq
+        if converged:
+            text = f"scene {seq} converged after {sim.steps_since_change} steps"
+            self.logger.log_event(text, self._last, time.time())
+        else:
+            text = f"scene {seq}: step budget ran out after {sim.steps_since_change} steps"
+            self.logger.log_event(text, self._last, time.time(), level="WARN")
+
+    @_guarded
+    def flush(self) -> None:
+        """Send the rows still batched (the engine is about to rest)."""
+        self._flush()
+
+    def close(self) -> None:
+        """Send what is pending and close the file (at shutdown)."""
+        logger, self.logger = self.logger, None
+        if logger is None:
+            return
+        try:
+            logger.recorder.close()
+        except Exception as exc:
+            log.warning("closing the recording: %s", exc)
+
+    # -- internals ---------------------------------------------------------------------------
+
+    def _peek(self, sim: ParticleSimulation) -> int:
+        # Events sit at the newest iteration so far, so that they show beside the last row.
+        return max(sim.total_steps, self._last, 0)
+
+    def _flush(self) -> None:
+        assert self.logger is not None
+        self.logger.flush()
+        self._flushed_at = time.monotonic()
+
+    def _row(self, sim: ParticleSimulation, heavy: bool) -> None:
+        """One row at the next iteration; ``heavy`` forces the heavy parts (the scene's last row:
+        the one a replay stops at)."""
+        assert self.logger is not None
+        self._last = max(sim.total_steps, self._last + 1)
+        source_time = time.time() if self._scene is None else self._scene.source_time
+        now = time.monotonic()
+        heavy = heavy or self._heavy_due or now - self._heavy_at >= HEAVY_PERIOD_S
+        if heavy:
+            self._heavy_due, self._heavy_at = False, now
+        self.logger.log_iteration(
+            self._last, source_time, sim, obstacles=self._obstacles, heavy=heavy
+        )

@@ -1,0 +1,164 @@
+"""``python -m services.perception [--camera CALIB.yml] [--markers MAP.yml] [--extrinsics POSE]
+[--source synthetic|camera:N|video:PATH|images:DIR] [--world WORLD.yml] [--rate-hz 15]``.
+
+Defaults are the bundled example's files in deploy/perception/. Every input is read and the
+source opened before connecting, so a bad file or a missing camera is one line and exit 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import zenoh
+
+from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.topics import DEFAULT_PREFIX
+from shared.perception.camera import read_calibration
+from shared.perception.errors import PerceptionError
+from shared.perception.extrinsics import parse_extrinsics
+from shared.perception.markermap import read_reference_map
+from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
+from shared.perception.sources import FrameSource
+
+from .config import PerceptionConfig
+from .core import PerceptionCore
+from .service import log, run
+from .simworld import SimWorld, SimWorldCamera, UnknownObject, read_world
+from .sources import SourceSpec, file_source, parse_source
+
+
+def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
+    """The service's configuration from the command line."""
+    d = PerceptionConfig()
+    parser = argparse.ArgumentParser(
+        prog="python -m services.perception",
+        description="Reference poses from ArUco markers: publish ReferencePoses every frame and "
+        "a SceneUpdate for the engine when the scene changes.",
+    )
+    parser.add_argument("--camera", type=Path, default=d.camera, help="calibration YAML")
+    parser.add_argument("--markers", type=Path, default=d.markers, help="marker map YAML")
+    parser.add_argument(
+        "--extrinsics",
+        default=d.extrinsics,
+        help="camera pose in the base frame: file or 7 numbers",
+    )
+    parser.add_argument(
+        "--source",
+        default=d.source,
+        help="synthetic (the simulated world, default), camera:N, video:PATH or images:DIR",
+    )
+    parser.add_argument(
+        "--world", type=Path, default=d.world, help="the simulated world's start (synthetic)"
+    )
+    parser.add_argument(
+        "--rate-hz",
+        type=float,
+        default=d.rate_hz,
+        help=f"frames per second (default {d.rate_hz:g})",
+    )
+    parser.add_argument(
+        "--deadband-mm", type=float, default=d.deadband_m * 1000, help="scene update threshold"
+    )
+    parser.add_argument(
+        "--deadband-deg",
+        type=float,
+        default=math.degrees(d.deadband_rad),
+        help="scene update threshold [deg]",
+    )
+    parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
+    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS")
+    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    args = parser.parse_args(argv)
+    configure_logging(args.log_level)
+    try:
+        parse_source(args.source)
+    except ValueError as exc:
+        parser.error(str(exc))
+    if args.deadband_mm < 0 or args.deadband_deg < 0:
+        parser.error("--deadband-mm, --deadband-deg: must be ≥ 0")
+    return PerceptionConfig(
+        camera=args.camera,
+        markers=args.markers,
+        extrinsics=args.extrinsics,
+        source=args.source,
+        world=args.world,
+        rate_hz=args.rate_hz,
+        deadband_m=args.deadband_mm / 1000.0,
+        deadband_rad=math.radians(args.deadband_deg),
+        connect=tuple(args.connect),
+        prefix=args.prefix,
+        connect_timeout_s=args.connect_timeout,
+    )
+
+
+@dataclass
+class Inputs:
+    """Everything read from files before connecting."""
+
+    core: PerceptionCore
+    source: FrameSource
+    spec: SourceSpec
+    world: SimWorld | None
+
+
+def prepare(config: PerceptionConfig) -> Inputs:
+    """Read the files and build the pipeline and the (unopened) source; raises
+    :class:`PerceptionError` or :class:`UnknownObject` naming the bad input."""
+    pipeline_config = PipelineConfig(
+        read_calibration(config.camera),
+        read_reference_map(config.markers),
+        parse_extrinsics(config.extrinsics),
+    )
+    core = PerceptionCore(
+        PerceptionPipeline(pipeline_config), config.deadband_m, config.deadband_rad
+    )
+    spec = parse_source(config.source)
+    if spec.kind != "synthetic":
+        period_s = 1.0 / config.rate_hz if config.rate_hz > 0 else 1.0 / 30.0
+        return Inputs(core, file_source(spec, period_s), spec, None)
+    start = read_world(config.world)
+    world = SimWorld(pipeline_config.references, start.poses)
+    source = SimWorldCamera(
+        world,
+        pipeline_config.camera,
+        pipeline_config.pose_base_camera,
+        start.noise,
+        start.blur_px,
+        start.seed,
+    )
+    return Inputs(core, source, spec, world)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the service until SIGINT or SIGTERM; returns the exit status."""
+    config = parse_args(argv)
+    zenoh.init_log_from_env_or("error")
+    stop = stop_on_signals(log)
+    log.info("starting perception: %s", config)
+    try:
+        inputs = prepare(config)
+        inputs.source.open()
+    except UnknownObject as exc:
+        log.error("perception failed: %s: %s", config.world, exc)
+        return 2
+    except PerceptionError as exc:
+        log.error("perception failed: %s", exc)
+        return 2
+    try:
+        run(config, stop, inputs.core, inputs.source, inputs.spec, inputs.world)
+    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout
+        log.error("perception failed: %s", str(exc).split(" at /")[0])
+        return 1
+    finally:
+        inputs.source.close()
+    logging.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

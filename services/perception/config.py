@@ -1,0 +1,49 @@
+"""The perception service's configuration, parsed once in ``__main__`` and passed down."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from shared.contract.topics import DEFAULT_PREFIX
+
+#: The default files: the bundled example's camera, marker map and simulated world.
+DEPLOY = Path(__file__).resolve().parents[2] / "deploy" / "perception"
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """How the perception service runs.
+
+    Attributes:
+        camera: OpenCV calibration YAML (intrinsics).
+        markers: the marker → reference map (YAML).
+        extrinsics: the camera pose in the robot base frame: a file or seven numbers.
+        source: ``synthetic`` (the simulated world), ``camera:N``, ``video:PATH`` or
+            ``images:DIR``.
+        world: the simulated world's start (``--source synthetic`` only).
+        rate_hz: most frames processed per second [Hz]; ≤ 0: as fast as the source delivers.
+        deadband_m, deadband_rad: a scene update is published when a reference moved farther
+            than this [m] or turned more than this [rad] since the last one (or appeared):
+            the engine re-adapts on every update, and must not chase pixel noise.
+        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
+        prefix: topic prefix of the system.
+        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        reopen_s: pause before reopening a source that stopped delivering [s].
+        summary_s: period of the log line with frame rate and timing [s]; ≤ 0: never.
+    """
+
+    camera: Path = DEPLOY / "camera.yml"
+    markers: Path = DEPLOY / "markers.yml"
+    extrinsics: str = str(DEPLOY / "extrinsics.yml")
+    source: str = "synthetic"
+    world: Path = DEPLOY / "world.yml"
+    rate_hz: float = 15.0
+    deadband_m: float = 0.001
+    deadband_rad: float = math.radians(0.5)
+    connect: tuple[str, ...] = ()
+    prefix: str = DEFAULT_PREFIX
+    connect_timeout_s: float | None = None
+    reopen_s: float = 1.0
+    summary_s: float = 30.0

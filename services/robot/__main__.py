@@ -1,0 +1,121 @@
+"""``python -m services.robot [--backend sim|mock] [--connect ENDPOINT] [--follow] …``."""
+
+from __future__ import annotations
+
+import argparse
+import threading
+
+import zenoh
+
+from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.session import load_config, open_unless_stopped
+from shared.contract.topics import DEFAULT_PREFIX
+from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
+
+from .config import RobotConfig
+from .core import RobotCore
+from .guide import ready_joints
+from .service import RobotService, log
+
+# The driver's own watchdog guards the state loop itself (it feeds the driver every tick):
+# if the loop hangs this long [s], the arm stops even though the service did not decide so.
+DRIVER_WATCHDOG_S = 0.5
+
+
+def parse_args(argv: list[str] | None = None) -> RobotConfig:
+    """The robot service's configuration from the command line."""
+    d = RobotConfig()
+    parser = argparse.ArgumentParser(
+        prog="python -m services.robot",
+        description="Publish the robot's state, execute adapted trajectories, record teaching.",
+    )
+    parser.add_argument("--backend", choices=sorted(BACKENDS), default=d.backend)
+    parser.add_argument(
+        "--connect", action="append", default=[], metavar="ENDPOINT", help="hub (repeatable)"
+    )
+    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
+    parser.add_argument("--connect-timeout", type=float, metavar="S", help="default: forever")
+    parser.add_argument("--rate-hz", type=float, default=d.rate_hz, help="state rate [Hz]")
+    parser.add_argument(
+        "--follow", action="store_true", help="execute every converged adapted trajectory"
+    )
+    parser.add_argument(
+        "--watchdog",
+        type=float,
+        default=d.watchdog_s,
+        metavar="S",
+        help=f"stop when the execute command is not renewed for S s (default {d.watchdog_s:g})",
+    )
+    parser.add_argument(
+        "--follow-watchdog",
+        type=float,
+        default=d.follow_watchdog_s,
+        metavar="S",
+        help=f"with --follow: stop when the engine is silent for S s "
+        f"(default {d.follow_watchdog_s:g})",
+    )
+    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    args = parser.parse_args(argv)
+    configure_logging(args.log_level)
+    try:
+        return RobotConfig(
+            connect=tuple(args.connect),
+            prefix=args.prefix,
+            connect_timeout_s=args.connect_timeout,
+            backend=args.backend,
+            rate_hz=args.rate_hz,
+            follow=args.follow,
+            watchdog_s=args.watchdog,
+            follow_watchdog_s=args.follow_watchdog,
+        )
+    except ValueError as exc:
+        parser.error(str(exc))
+
+
+def run(config: RobotConfig, stop: threading.Event) -> None:
+    """Serve the robot over Zenoh until ``stop`` is set."""
+    arm = load_arm()
+    driver_config = DriverConfig(
+        arm=arm,
+        clock=monotonic_clock,
+        q_initial=ready_joints(arm),
+        watchdog_timeout=DRIVER_WATCHDOG_S,
+    )
+    driver = make_driver(config.backend, driver_config)
+    zconf = load_config(
+        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
+    )
+    log.info("robot (%s backend) waiting for the hub", config.backend)
+    session = open_unless_stopped(zconf, stop)
+    if session is None:
+        return
+    with session:
+        driver.connect()
+        service = RobotService(RobotCore(config), driver, session, config)
+        service.start()
+        try:
+            # Declared last: whoever sees the token can command the robot at once.
+            with session.liveliness().declare_token(service.topics.alive("robot")):
+                log.info("robot ready at %s", driver.state().tool_pose.round(4).tolist())
+                stop.wait()
+        finally:
+            service.shutdown()
+    log.info("robot stopped")
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the robot service until SIGINT or SIGTERM; returns the exit status."""
+    config = parse_args(argv)
+    zenoh.init_log_from_env_or("error")
+    stop = stop_on_signals(log)
+    log.info("starting robot: %s", config)
+    try:
+        run(config, stop)
+    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout: one line
+        log.error("robot failed: %s", str(exc).split(" at /")[0])
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

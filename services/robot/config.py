@@ -1,0 +1,46 @@
+"""The robot service's configuration, parsed once in ``__main__`` and passed down."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from shared.contract.topics import DEFAULT_PREFIX
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """How the robot service runs.
+
+    Attributes:
+        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
+        prefix: topic prefix of the system.
+        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``).
+        rate_hz: RobotState publication (and driver polling) rate [Hz].
+        follow: execute every converged adapted trajectory without a command.
+        watchdog_s: longest gap between two ``execute`` commands for the running trajectory
+            before the arm stops [s] (the commanding side renews its command).
+        follow_watchdog_s: with ``follow``, longest gap between two engine messages (status
+            heartbeat at 1 Hz, trajectories) before the arm stops [s].
+        status_period_s: RobotStatus heartbeat period while nothing changes [s].
+        teach_max_s: longest recording [s]; the recording stops there (and says so).
+        query_timeout_s: how long a query to the engine may take [s].
+    """
+
+    connect: tuple[str, ...] = ()
+    prefix: str = DEFAULT_PREFIX
+    connect_timeout_s: float | None = None
+    backend: str = "sim"
+    rate_hz: float = 100.0
+    follow: bool = False
+    watchdog_s: float = 0.5
+    follow_watchdog_s: float = 3.0
+    status_period_s: float = 1.0
+    teach_max_s: float = 600.0
+    query_timeout_s: float = 2.0
+
+    def __post_init__(self) -> None:
+        for name in ("rate_hz", "watchdog_s", "follow_watchdog_s", "status_period_s"):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise ValueError(f"{name} must be > 0, got {value!r}")

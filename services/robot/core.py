@@ -1,0 +1,296 @@
+"""The robot service's decisions, without Zenoh: what to execute, when to stop, what to report.
+
+The adapter (service.py) calls it under one lock from Zenoh callbacks, the state loop and the
+worker; the only slow call, the driver's IK in ``execute``, happens on the worker, outside.
+
+Who starts a motion (``task``) and what feeds its watchdog:
+
+- ``execute``: a ``RobotCommand(execute, demo_name, scene_seq)`` naming the trajectory the
+  engine published. The commanding side is a dead man's switch: it renews the same command
+  with the next ``seq`` (``pbd robot execute`` does every 0.1 s) and the arm stops
+  ``watchdog_s`` after the last execute command. A renewal never restarts a stopped, finished
+  or refused motion; a new request (another trajectory, or a ``seq`` that does not follow) starts
+  the trajectory again from its beginning;
+- ``follow`` (``--follow``): every converged trajectory of a new scene is executed; the engine's
+  messages (its 1 Hz status heartbeat, its trajectories) feed the watchdog (``follow_watchdog_s``);
+- ``guide``: the simulated hand; nobody remote commands it, so it has no remote watchdog.
+
+During an ``execute`` or ``follow`` motion, a newer converged trajectory of the same
+demonstration retargets the arm: the driver joins it at the sample of the current progress.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+from enum import Enum
+
+from shared.contract.messages import AdaptedTrajectory, RobotCommand
+from shared.contract.robot_api import RobotStatus, TeachStart
+from shared.robot import DriverState, Motion, ToolTrajectory
+
+from .config import RobotConfig
+from .recorder import Recorder
+
+Key = tuple[str, int]  # (demo_name, scene_seq) of an AdaptedTrajectory
+
+#: An execute command is a renewal when it names the held trajectory and its seq follows the
+#: last one by at most this much (the same sender, still holding); otherwise it is a new request.
+RENEWAL_WINDOW = 10
+
+
+@dataclass(frozen=True, eq=False)
+class Job:
+    """A trajectory for the driver, run on the worker thread.
+
+    ``trajectory`` None means "look the named trajectory up on the engine first" (the robot
+    joined after the engine published it). ``retarget`` joins the running motion at its
+    progress instead of starting over. ``reply`` is the adapter's handle to answer (a query).
+    """
+
+    task: str
+    demo_name: str
+    scene_seq: int | None
+    trajectory: ToolTrajectory | None
+    converged: bool = True
+    retarget: bool = False
+    generation: int = 0
+    command_seq: int | None = None  # the execute command that asked for it
+    reply: object | None = None
+
+
+@dataclass
+class Execution:
+    """The motion the driver runs (or ran last)."""
+
+    job: Job
+    duration: float  # [s]
+    started_at: float  # [s, monotonic = the driver's clock] when the driver took it
+
+
+class Tick(Enum):
+    """What the state loop must tell the driver after a measurement."""
+
+    IDLE = "idle"  # not executing: nothing
+    FEED = "feed"  # the commanding side is alive: feed the driver's watchdog
+    TRIP = "trip"  # it went silent: stop the arm
+
+
+class RobotCore:
+    """Decisions of one robot service; not thread-safe (the adapter holds a lock)."""
+
+    def __init__(self, config: RobotConfig) -> None:
+        self.config = config
+        self.latest: AdaptedTrajectory | None = None
+        self.execution: Execution | None = None
+        self.errors: Counter[str] = Counter()
+        self.error: str | None = None
+        self.command_seq: int | None = None
+        self.recorder: Recorder | None = None
+        self.recorded: Recorder | None = None  # the last finished recording, until the next
+        self.revision = 0  # bumped on every change a status subscriber should hear about
+        self.generation = 0  # bumped by every stop: jobs queued before it are dropped
+        self._commanded: Key | None = None  # the execute command the operator holds
+        self._command_fed = -math.inf  # [s, monotonic] last execute command
+        self._execute_seq = -RENEWAL_WINDOW - 1  # seq of the last execute command
+        self._engine_fed = -math.inf  # [s, monotonic] last engine message
+        self._tripped = False
+        self._executing = False  # the driver's motion at the last tick
+
+    # -- inputs --------------------------------------------------------------------------
+
+    def refuse(self, kind: str, message: str) -> None:
+        """Count and remember a refused input (the adapter logs it)."""
+        self.errors[kind] += 1
+        self.error = message
+        self.revision += 1
+
+    def engine_alive(self, now: float) -> None:
+        """An engine message arrived at monotonic time ``now`` [s] (feeds ``follow``)."""
+        self._engine_fed = now
+
+    def on_trajectory(self, msg: AdaptedTrajectory, now: float) -> Job | None:
+        """Keep the newest trajectory; a job if it retargets the motion or must be followed."""
+        self.latest = msg
+        self.engine_alive(now)
+        if not msg.converged:
+            return None
+        run = self.execution.job if self.execution is not None else None
+        if self._executing and run is not None:
+            newer = (msg.scene_seq, msg.converged) != (run.scene_seq, run.converged)
+            if run.task != "guide" and msg.demo_name == run.demo_name and newer:
+                return self._job(run.task, msg, retarget=True, command_seq=run.command_seq)
+            return None  # a guiding hand is never interrupted by the engine
+        if self.config.follow and (run is None or (msg.demo_name, msg.scene_seq) != _key(run)):
+            return self._job("follow", msg)
+        return None
+
+    def on_command(self, cmd: RobotCommand, now: float) -> Job | None:
+        """A stop (None, after :meth:`stop`) or an execute: a job, or None for a renewal."""
+        self.command_seq = cmd.seq
+        self.revision += 1
+        if cmd.action == "stop":
+            self.stop()
+            return None
+        assert cmd.demo_name is not None and cmd.scene_seq is not None  # checked by the message
+        self._command_fed = now
+        key = (cmd.demo_name, cmd.scene_seq)
+        previous, self._execute_seq = self._execute_seq, cmd.seq
+        if key == self._commanded and 0 < cmd.seq - previous <= RENEWAL_WINDOW:
+            return None  # a renewal: it only feeds the watchdog
+        self._commanded = key
+        latest = self.latest
+        if latest is not None and (latest.demo_name, latest.scene_seq) == key:
+            return self._job("execute", latest, command_seq=cmd.seq)
+        return Job("execute", *key, None, generation=self.generation, command_seq=cmd.seq)
+
+    def stop(self) -> None:
+        """Drop queued jobs (the adapter stops the driver). The held command stays known, so
+        that renewals still in flight do not restart the arm; a new request does."""
+        self.generation += 1
+        self.revision += 1
+
+    def resolve(self, job: Job, msg: AdaptedTrajectory | None) -> Job | None:
+        """A looked-up job with the engine's current trajectory, or None (refused) if that is
+        not the one the command named."""
+        if msg is not None and (msg.demo_name, msg.scene_seq) == (job.demo_name, job.scene_seq):
+            self.latest = msg
+            return self._job(job.task, msg, command_seq=job.command_seq)
+        have = "none" if msg is None else f"{msg.demo_name!r} scene {msg.scene_seq}"
+        self.refuse(
+            "unknown_trajectory",
+            f"execute {job.demo_name!r} scene {job.scene_seq}: the engine's trajectory is {have}",
+        )
+        self._commanded = None
+        return None
+
+    def guide_job(self, name: str, path: ToolTrajectory, reply: object) -> Job:
+        """A job moving the arm along ``path`` by the simulated hand."""
+        self._commanded = None
+        return Job("guide", name, None, path, generation=self.generation, reply=reply)
+
+    # -- the worker's side ---------------------------------------------------------------
+
+    def current(self, job: Job) -> bool:
+        """Whether ``job`` still stands (no stop since it was queued)."""
+        return job.generation == self.generation
+
+    def started(self, job: Job, duration: float, now: float) -> None:
+        """The driver took ``job`` (a trajectory of ``duration`` [s]) at monotonic ``now``."""
+        self.execution = Execution(job, duration, now)
+        self._executing = True
+        self._tripped = False
+        self.revision += 1
+
+    # -- the state loop's side -----------------------------------------------------------
+
+    def tick(self, state: DriverState, now: float) -> Tick:
+        """After each measurement at monotonic ``now`` [s]: record it, check the watchdog."""
+        if self.recorder is not None:
+            self._record(state)
+        executing = self._moving(state)
+        if executing != self._executing:
+            self._executing = executing
+            self.revision += 1
+        if not executing or self.execution is None:
+            return Tick.IDLE
+        task = self.execution.job.task
+        if task == "guide":
+            return Tick.FEED
+        if task == "execute":
+            fed, timeout, by = self._command_fed, self.config.watchdog_s, "execute command"
+        else:
+            fed, timeout, by = self._engine_fed, self.config.follow_watchdog_s, "engine message"
+        if now - fed <= timeout:
+            return Tick.FEED
+        self._tripped = True
+        self._executing = False
+        self.refuse("watchdog", f"watchdog: no {by} for {timeout:g} s; the arm stopped")
+        return Tick.TRIP
+
+    def _record(self, state: DriverState) -> None:
+        recorder = self.recorder
+        assert recorder is not None
+        recorder.add(state.time, state.tool_pose, state.gripper)
+        if recorder.full:
+            self.teach_stop()
+            self.refuse(
+                "teach", f"teach {recorder.name!r}: stopped at {self.config.teach_max_s:g} s"
+            )
+
+    # -- teaching ------------------------------------------------------------------------
+
+    def teach_start(self, msg: TeachStart) -> None:
+        """Record from the next measurement on (a running recording is discarded)."""
+        max_samples = max(2, int(self.config.teach_max_s * self.config.rate_hz))
+        self.recorder = Recorder(msg.name, msg.references, max_samples)
+        self.revision += 1
+
+    def teach_stop(self) -> Recorder | None:
+        """End the recording; the finished one (kept until the next start), or None."""
+        if self.recorder is not None:
+            self.recorded, self.recorder = self.recorder, None
+            self.revision += 1
+        return self.recorded
+
+    # -- outputs -------------------------------------------------------------------------
+
+    def status(self, state: DriverState | None, now_unix: float) -> RobotStatus:
+        """The status at Unix time ``now_unix`` [s] given the driver's last measurement."""
+        motion = "idle" if state is None else state.motion.value
+        if state is not None and self._moving(state):
+            motion = "executing"
+        if self._tripped and motion == Motion.STOPPED.value:
+            motion = "watchdog"
+        run = self.execution
+        return RobotStatus(
+            motion=motion,
+            source_time=now_unix,
+            backend=self.config.backend,
+            task=None if run is None else run.job.task,
+            demo_name=None if run is None else run.job.demo_name,
+            scene_seq=None if run is None else run.job.scene_seq,
+            progress=None if state is None or run is None else _elapsed(state, run),
+            duration=None if run is None else run.duration,
+            teaching=None if self.recorder is None else self.recorder.name,
+            command_seq=self.command_seq,
+            started_by=None if run is None else run.job.command_seq,
+            error=self.error,
+            errors=dict(self.errors),
+        )
+
+    def _moving(self, state: DriverState) -> bool:
+        # A measurement taken before the driver took the newest job predates that motion.
+        run = self.execution
+        stale = run is not None and state.time < run.started_at
+        return state.motion is Motion.EXECUTING or stale
+
+    def _job(
+        self,
+        task: str,
+        msg: AdaptedTrajectory,
+        retarget: bool = False,
+        command_seq: int | None = None,
+    ) -> Job:
+        return Job(
+            task,
+            msg.demo_name,
+            msg.scene_seq,
+            ToolTrajectory.of(msg),
+            converged=msg.converged,
+            retarget=retarget,
+            generation=self.generation,
+            command_seq=command_seq,
+        )
+
+
+def _key(job: Job) -> tuple[str, int | None]:
+    return (job.demo_name, job.scene_seq)
+
+
+def _elapsed(state: DriverState, run: Execution) -> float | None:
+    # The driver's progress is trajectory time; report it from the trajectory's start.
+    if state.progress is None or run.job.trajectory is None:
+        return None
+    return max(0.0, state.progress - float(run.job.trajectory.times[0]))

@@ -1,0 +1,87 @@
+"""``pbd scene move/set`` while a simulated camera runs: move the simulated objects, not the scene.
+
+With ``python -m services.perception --source synthetic`` (what ``make up`` starts) the scene
+comes from the camera: publishing a ``SceneUpdate`` directly would be overwritten by the next
+perceived one. So when the ``simworld`` liveliness token is alive, ``pbd scene move`` places the
+object in the simulated world (the ``sim/world/set`` queryable); the synthetic camera renders its
+marker there, perception measures it and publishes the scene, and the engine adapts. The command
+returns once the engine's scene holds the object within :data:`TOLERANCE_M` and
+:data:`TOLERANCE_RAD` of the requested pose (the camera adds ~0.1–1 mm of error).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+
+import numpy as np
+import zenoh
+
+from shared.contract.messages import ReferenceEntry, SceneUpdate
+from shared.contract.session import request
+from shared.contract.topics import Topics
+
+from .console import UsageError
+
+#: How close the perceived pose must come to the requested one [m], [rad].
+TOLERANCE_M = 0.005
+TOLERANCE_RAD = math.radians(2.0)
+# How often to ask the engine for its scene [s].
+_POLL_S = 0.02
+
+
+def running(session: zenoh.Session, topics: Topics, timeout_s: float = 1.0) -> bool:
+    """Whether a simulated world (perception with the synthetic source) is alive."""
+    replies = session.liveliness().get(topics.alive("simworld"), timeout=timeout_s)
+    return any(reply.ok is not None for reply in replies)
+
+
+def world(session: zenoh.Session, topics: Topics, timeout_s: float) -> SceneUpdate:
+    """The simulated world now: every placed object's pose."""
+    return request(session, topics.sim_world(), None, SceneUpdate, timeout_s)
+
+
+def _error(engine: SceneUpdate, want: ReferenceEntry) -> tuple[float, float]:
+    """Distance [m] and angle [rad] of the engine's pose of ``want.id`` from ``want``."""
+    got = next((r for r in engine.references if r.id == want.id), None)
+    if got is None:
+        return math.inf, math.inf
+    dot = min(1.0, abs(float(np.dot(got.pose[3:], want.pose[3:]))))
+    return float(np.linalg.norm(got.pose[:3] - want.pose[:3])), 2.0 * math.acos(dot)
+
+
+def place(
+    session: zenoh.Session,
+    topics: Topics,
+    refs: Sequence[ReferenceEntry],
+    engine: SceneUpdate,
+    timeout_s: float,
+) -> tuple[SceneUpdate, float, float]:
+    """Place ``refs`` in the simulated world and wait until the engine's scene follows.
+
+    ``engine`` is the engine's scene before the move: every placed reference must be in it
+    (the engine ignores others). Returns the engine's new scene and the worst distance [m] and
+    angle [rad] between a perceived and a requested pose.
+    """
+    known = [r.id for r in engine.references]
+    for ref in refs:
+        if ref.id not in known:
+            raise UsageError(f"{ref.id!r} is not in the engine's scene (known: {', '.join(known)})")
+    update = SceneUpdate(references=tuple(refs), source_time=time.time(), seq=0)
+    request(session, topics.sim_world_set(), update, SceneUpdate, timeout_s)
+    deadline = time.monotonic() + timeout_s
+    while True:
+        now = request(session, topics.engine_scene(), None, SceneUpdate, timeout_s)
+        errors = [_error(now, ref) for ref in refs]
+        worst_m = max((e[0] for e in errors), default=0.0)
+        worst_rad = max((e[1] for e in errors), default=0.0)
+        if worst_m <= TOLERANCE_M and worst_rad <= TOLERANCE_RAD:
+            return now, worst_m, worst_rad
+        if time.monotonic() > deadline:
+            raise UsageError(
+                f"moved in the simulated world, but the engine's scene did not follow within "
+                f"{timeout_s} s (off by {worst_m * 1000:.1f} mm, {math.degrees(worst_rad):.1f} "
+                "deg): out of the camera's view? (pbd status)"
+            )
+        time.sleep(_POLL_S)

@@ -1,0 +1,188 @@
+"""The compiled RK4 step (shared/engine/fast.py) against the numpy reference (III-B, III-D).
+
+The two kernels implement the same formulas in the same order; they may differ only by the last
+bit of a transcendental function, so after hundreds of steps their states agree to ~1e-15. The
+tests allow 1e-9 [m, and unit-quaternion components], far above rounding and far below anything
+a wrong formula, a wrong summation partner or a missed term would give.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+
+from shared.engine import (
+    EngineParams,
+    InvalidParameters,
+    ParticleSimulation,
+    Reference,
+    Scene,
+    adapt,
+    fast,
+)
+from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.model import Demonstration
+from shared.engine.params import KERNELS
+
+TOLERANCE = 1e-9
+#: Step counts at which the states are compared (cumulative).
+CHECKPOINTS = (1, 10, 200)
+
+
+@pytest.fixture(scope="module")
+def demo_1000() -> Demonstration:
+    """The issue's case: the example task with n = 1,000 samples and three references."""
+    return pick_and_place(1000)
+
+
+def _with_obstacle(demo: Demonstration, scene: Scene) -> Scene:
+    """``scene`` plus an obstacle (R = 4 cm) 1 cm beside the approach path, which the
+    demonstration passes through: the obstacle force acts from the first step."""
+    centre = demo.poses[demo.n // 5, :3] + np.array([0.01, 0.0, 0.0])
+    obstacle = Reference("obstacle", np.concatenate((centre, [0.0, 0.0, 0.0, 1.0])), 0.04)
+    return Scene.of(list(scene.references.values()), scene.robot_start, [obstacle])
+
+
+def _pair(
+    demo: Demonstration, scene: Scene, **changes: object
+) -> tuple[ParticleSimulation, ParticleSimulation]:
+    """A numpy and a numba simulation of ``scene`` with the same parameters."""
+    base = EngineParams().with_(**changes)
+    sims = []
+    for kernel in ("numpy", "numba"):
+        sim = ParticleSimulation(demo, base.with_(kernel=kernel))
+        sim.set_scene(scene)
+        sims.append(sim)
+    return sims[0], sims[1]
+
+
+def _difference(a: ParticleSimulation, b: ParticleSimulation) -> float:
+    """Largest difference of positions [m], quaternion components and velocities."""
+    sa, sb = a.state, b.state
+    pairs = ((sa.p, sb.p), (sa.q, sb.q), (sa.v, sb.v), (sa.w, sb.w))
+    return max(float(np.max(np.abs(x - y))) for x, y in pairs)
+
+
+def test_numba_is_available_here() -> None:
+    # numba is a pinned dependency: on the project's machines the fast kernel must compile, else
+    # every other test here would silently compare numpy with itself.
+    assert fast.available()
+    sim = ParticleSimulation(pick_and_place(20), EngineParams(kernel="numba"))
+    assert sim._fast is not None
+
+
+@pytest.mark.parametrize("obstacle", [False, True], ids=["no-obstacle", "obstacle"])
+@pytest.mark.parametrize(
+    ("law", "collision_law"),
+    [("linear", "shifted"), ("paper", "shifted"), ("linear", "paper")],
+)
+def test_same_states_as_the_numpy_reference(
+    demo_1000: Demonstration, law: str, collision_law: str, obstacle: bool
+) -> None:
+    scene = moved_target_scene(demo_1000)
+    if obstacle:
+        scene = _with_obstacle(demo_1000, scene)
+    ref, fst = _pair(demo_1000, scene, law=law, collision_law=collision_law)
+    done = 0
+    for steps in CHECKPOINTS:
+        for _ in range(steps - done):
+            ref.step()
+            fst.step()
+        done = steps
+        diff = _difference(ref, fst)
+        assert diff <= TOLERANCE, f"after {steps} steps the kernels differ by {diff:.3g}"
+        assert fst.residual == pytest.approx(ref.residual, rel=1e-9, abs=1e-15)
+        assert fst.distance_to_equilibrium == pytest.approx(
+            ref.distance_to_equilibrium, rel=1e-9, abs=1e-15
+        )
+    # The comparison means something only if the particles did move, and far.
+    moved = np.max(np.linalg.norm(ref.state.p - demo_1000.poses[:, :3], axis=1))
+    assert moved > 0.01
+
+
+def test_a_scene_change_mid_flight_reaches_the_fast_kernel(demo_1000: Demonstration) -> None:
+    # The kernel keeps contiguous copies of the obstacles; a new scene must replace them, and the
+    # first step after it recomputes the accelerations.
+    first = moved_target_scene(demo_1000)
+    ref, fst = _pair(demo_1000, first)
+    for _ in range(20):
+        ref.step()
+        fst.step()
+    second = _with_obstacle(demo_1000, moved_target_scene(demo_1000, shift=0.05, yaw_deg=30.0))
+    for sim in (ref, fst):
+        sim.set_scene(second)
+    for _ in range(50):
+        ref.step()
+        fst.step()
+    assert _difference(ref, fst) <= TOLERANCE
+    assert fst.converged == ref.converged
+
+
+def test_adaptation_converges_to_the_same_result() -> None:
+    demo = pick_and_place(150)
+    scene = _with_obstacle(demo, moved_target_scene(demo))
+    results = {k: adapt(demo, scene, EngineParams(kernel=k)) for k in KERNELS}
+    ref, fst = results["numpy"], results["numba"]
+    assert ref.stats.converged and fst.stats.converged
+    # The stop test sees the same forces to rounding, so it fires at the same step (or, at a
+    # knife's edge, one later or earlier).
+    assert abs(fst.stats.iterations - ref.stats.iterations) <= 1
+    diff = np.max(np.abs(fst.demonstration.poses - ref.demonstration.poses))
+    assert diff <= 1e-6  # one step of a converged run moves the samples by ~1e-7 at most
+    if fst.stats.iterations == ref.stats.iterations:
+        assert diff <= TOLERANCE
+
+
+def test_kernel_parameter_is_validated() -> None:
+    assert EngineParams().kernel == "numba"
+    assert EngineParams(kernel="numpy").kernel == "numpy"
+    with pytest.raises(InvalidParameters, match="kernel must be one of numpy, numba"):
+        EngineParams(kernel="cuda")  # type: ignore[arg-type]
+    with pytest.raises(InvalidParameters, match="kernel"):
+        EngineParams().with_(kernel=1)
+    assert ParticleSimulation(pick_and_place(20), EngineParams(kernel="numpy"))._fast is None
+
+
+def test_an_unusable_numba_falls_back_to_numpy_with_a_warning(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    def broken() -> None:
+        raise RuntimeError("no LLVM today")
+
+    monkeypatch.setattr(fast, "_warm_up", broken)
+    with caplog.at_level(logging.WARNING, logger="shared.engine.fast"):
+        assert fast.available.__wrapped__() is False
+    assert "no LLVM today" in caplog.text and "numpy" in caplog.text
+
+    # The simulation then keeps the numpy step: the same states bit for bit.
+    monkeypatch.setattr(fast, "available", lambda: False)
+    demo = pick_and_place(40)
+    scene = moved_target_scene(demo)
+    ref, fallback = _pair(demo, scene)
+    assert fallback._fast is None
+    for _ in range(5):
+        ref.step()
+        fallback.step()
+    assert _difference(ref, fallback) == 0.0
+
+
+def test_read_only_and_fortran_ordered_states_need_no_new_compilation() -> None:
+    # A rest state handed over from elsewhere (a decoded message is read-only) must be copied,
+    # not trigger a compilation of seconds in the online loop; the result is the same.
+    demo = pick_and_place(60)
+    ref, fst = _pair(demo, moved_target_scene(demo))
+    for _ in range(3):
+        ref.step()
+        fst.step()
+    p = np.asfortranarray(ref.state.p)
+    q = ref.state.q.copy()
+    q.flags.writeable = False
+    compiled = fast.compiled_versions()
+    assert compiled >= 1
+    for sim in (ref, fst):
+        sim.set_rest_state(p, q)
+        sim.step()
+    assert fast.compiled_versions() == compiled
+    assert _difference(ref, fst) <= TOLERANCE

@@ -1,0 +1,169 @@
+"""One run id per ``make up``, the same for every service; ``--viewer`` and ``--engine-mode``
+reach the engine; a launcher run leaves ``<recordings>/<run-id>/engine.rrd`` behind."""
+
+from __future__ import annotations
+
+import io
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import yaml
+from service_procs import REPO, free_port, wait_until
+
+from services.engine.__main__ import parse_args as engine_args
+from services.launcher.__main__ import parse_args as launcher_args
+from services.launcher.launcher import LaunchConfig, Launcher
+from services.launcher.manifest import (
+    DEFAULT_MANIFEST,
+    Manifest,
+    Process,
+    load_manifest,
+    problems,
+)
+from services.launcher.procs import Output
+from shared.cli.registry import load_commands
+from shared.recording import new_run_id, paths, recording_id
+from shared.recording.recorder import is_run_id, viewer_listening, viewer_url
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recording"))
+from recording_readback import entity_paths, recording_ids, rows
+
+UP_TIMEOUT_S = 60.0  # [s] three interpreters and two setup commands on a loaded 2-core machine
+RUN_ID = "20261213T230000.000Z"
+
+
+def _launcher(config: LaunchConfig) -> Launcher:
+    return Launcher(config, load_manifest(DEFAULT_MANIFEST), Output(io.StringIO(), None))
+
+
+def test_every_service_gets_the_same_run_id_and_the_engine_records_it() -> None:
+    config = LaunchConfig(run_id=RUN_ID, recordings=Path("/tmp/r"), viewer="127.0.0.1:9876")
+    launcher = _launcher(config)
+    for proc in launcher.manifest.started:
+        argv = launcher.argv(proc)
+        assert not any("{" in a for a in argv), argv  # every placeholder filled in
+        if any("{run_id}" in a for a in proc.args):
+            assert RUN_ID in argv, argv
+        assert argv.count(RUN_ID) <= 1  # the id only ever comes from this one run
+    assert launcher._env["PBD_RUN_ID"] == RUN_ID  # for services that read the environment
+    engine = next(p for p in launcher.manifest.services if p.name == "engine")
+    parsed = engine_args(launcher.argv(engine)[3:])  # after: python -m services.engine
+    assert (parsed.run_id, parsed.recordings, parsed.viewer) == (
+        RUN_ID,
+        Path("/tmp/r"),
+        "127.0.0.1:9876",
+    )
+    assert parsed.mode == "solve"  # the manifest's
+
+
+def test_the_engine_mode_can_be_overridden_and_no_viewer_is_none() -> None:
+    launcher = _launcher(LaunchConfig(run_id=RUN_ID, engine_mode="simulate"))
+    engine = next(p for p in launcher.manifest.services if p.name == "engine")
+    parsed = engine_args(launcher.argv(engine)[3:])
+    assert parsed.mode == "simulate"
+    assert parsed.viewer is None
+    others = [p for p in launcher.manifest.started if p.name != "engine"]
+    assert all("simulate" not in launcher.argv(p) for p in others)
+
+
+def test_each_make_up_gets_a_run_id_unless_one_is_given() -> None:
+    config, _ = launcher_args([])
+    assert is_run_id(config.run_id)
+    config, _ = launcher_args(["--run-id", RUN_ID, "--viewer", "localhost:9876"])
+    assert (config.run_id, config.viewer) == (RUN_ID, "localhost:9876")
+
+
+def test_an_unknown_placeholder_is_a_manifest_problem() -> None:
+    sound = load_manifest(DEFAULT_MANIFEST)
+    typo = Process(name="typo", module="services.hub", args=("--listen", "{endpiont}"))
+    found = problems(Manifest(sound.hub, (*sound.services, typo), sound.tools, sound.setup), _pbd())
+    assert found == ["typo: args: unknown placeholder {endpiont}"]
+
+
+def _pbd() -> frozenset[str]:
+    return frozenset(c.name for c in load_commands())
+
+
+def _small_manifest(path: Path) -> Path:
+    """The deployed hub, demostore and engine entries (so their real args are used) and setup,
+    without the services other engineers are still adding."""
+    doc = yaml.safe_load(DEFAULT_MANIFEST.read_text())
+    doc["services"] = [s for s in doc["services"] if s["name"] in {"demostore", "engine"}]
+    doc["tools"] = [
+        {
+            "name": "pbd",
+            "commands": ["demo", "engine"],
+            "publishes": {"scene/update": "pbd.scene_update/1"},
+        }
+    ]
+    path.write_text(yaml.safe_dump(doc))
+    assert problems(load_manifest(path), _pbd()) == []
+    return path
+
+
+def _live_viewer(port: int, save: Path) -> subprocess.Popen[bytes]:
+    """A headless rerun server standing in for the viewer; it saves what it receives."""
+    rerun = str(Path(sys.executable).with_name("rerun"))
+    server = subprocess.Popen(
+        [rerun, "--serve-grpc", "--port", str(port), "--save", str(save)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    url = viewer_url(f"127.0.0.1:{port}")
+    wait_until(lambda: viewer_listening(url, 0.1), 10.0, "the rerun server", poll_s=0.05)
+    return server
+
+
+def _has_demonstration(path: Path) -> bool:
+    try:
+        return paths.ENGINE_DEMONSTRATION in entity_paths(path)
+    except (OSError, ValueError):  # the server is still writing the file
+        return False
+
+
+def test_a_launcher_run_records_the_engine_under_its_run_id(tmp_path: Path) -> None:
+    run_id = new_run_id()
+    recordings = tmp_path / "recordings"
+    port = free_port()
+    live = tmp_path / "live.rrd"
+    server = _live_viewer(port, live)
+    argv = [
+        *(sys.executable, "-m", "services.launcher", "--endpoint", f"tcp/127.0.0.1:{free_port()}"),
+        *("--recordings", str(recordings), "--manifest", str(_small_manifest(tmp_path / "m.yaml"))),
+        *("--run-id", run_id, "--engine-mode", "simulate", "--viewer", f"127.0.0.1:{port}"),
+    ]
+    proc = subprocess.Popen(
+        argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+    )
+    lines: list[str] = []
+    assert proc.stdout is not None
+    stdout = proc.stdout
+    threading.Thread(target=lambda: lines.extend(stdout), daemon=True).start()
+    try:
+        wait_until(lambda: "launcher  | up: " in "".join(lines), UP_TIMEOUT_S, "make up")
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(30.0) == 0, "".join(lines)
+    finally:
+        if proc.poll() is None:  # a failed wait: leave nothing behind (the children follow)
+            proc.send_signal(signal.SIGINT)
+            proc.wait(30.0)
+        try:
+            # The live viewer got the run too (make up VIEWER=...).
+            wait_until(lambda: _has_demonstration(live), 10.0, "the live viewer's copy")
+        finally:
+            server.terminate()
+            server.wait(10.0)
+    out = "".join(lines)
+    assert f"run {run_id}: recording to {recordings / run_id}/" in out
+    assert "engine (simulate mode)" in out  # --engine-mode reached the engine
+    path = recordings / run_id / "engine.rrd"
+    assert path.is_file(), out
+    assert recording_ids(path) == {recording_id(run_id)}
+    # The setup step `pbd engine load pick_place` ran: the demonstration is in the recording.
+    demo = rows(path, paths.ENGINE_DEMONSTRATION, "LineStrips3D:strips", static=True)
+    assert len(demo.values) == 1
+    texts = [str(t) for t in rows(path, paths.ENGINE_EVENTS, "TextLog:text").values]
+    assert any("demonstration 'pick_place'" in t for t in texts), texts
