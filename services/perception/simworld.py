@@ -30,7 +30,6 @@ from typing import Any
 
 import cv2
 import numpy as np
-import yaml
 
 from shared.contract.messages import ReferenceEntry, SceneUpdate
 from shared.engine.pose import pose_compose, pose_inverse
@@ -42,6 +41,7 @@ from shared.perception.frames import Array
 from shared.perception.markermap import ReferenceMap
 from shared.perception.render import Image, Plane, marker_plane, render
 from shared.perception.sources import Frame, FrameSource
+from shared.perception.yamlfile import read_yaml
 
 
 class UnknownObject(ValueError):
@@ -76,12 +76,7 @@ def _nonnegative(doc: dict[str, Any], key: str, default: float, source: str) -> 
 def read_world(path: str | Path) -> WorldConfig:
     """Read a world file (see the module docstring); errors name the file and the entry."""
     source = str(path)
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PerceptionError(source, "file", exc.strerror or "cannot be read") from exc
-    except yaml.YAMLError as exc:
-        raise PerceptionError(source, "file", "not valid YAML") from exc
+    doc = read_yaml(path)
     if not isinstance(doc, dict) or not isinstance(doc.get("references"), dict):
         raise PerceptionError(source, "references", "missing: a map of reference id to pose")
     poses = {

@@ -16,13 +16,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from shared.engine.errors import EngineError
 from shared.engine.model import check_pose
 
 from .errors import PerceptionError
 from .frames import Array
+from .yamlfile import read_yaml
 
 #: The identity pose: base frame = camera frame.
 IDENTITY = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
@@ -57,12 +57,7 @@ def parse_pose_text(text: str, source: str = "--extrinsics") -> Array:
 def read_extrinsics_file(path: str | Path) -> Array:
     """The pose stored in a YAML/JSON file (a list, or a mapping with ``pose``)."""
     source = str(path)
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PerceptionError(source, "file", exc.strerror or "cannot be read") from exc
-    except yaml.YAMLError as exc:
-        raise PerceptionError(source, "file", f"not YAML/JSON: {exc}") from exc
+    doc = read_yaml(path)
     if isinstance(doc, dict):
         if "pose" not in doc:
             raise PerceptionError(source, "pose", "missing (the camera pose in the base frame)")

@@ -25,12 +25,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .detect import DEFAULT_DICTIONARY, aruco_dictionary
 from .errors import PerceptionError
 from .extrinsics import IDENTITY, pose_value
 from .frames import Array
+from .yamlfile import read_yaml
 
 MARKER_KEYS = ("marker", "reference", "size", "radius", "offset", "normal")
 UP = (0.0, 0.0, 1.0)
@@ -153,12 +153,5 @@ def parse_reference_map(doc: Any, source: str) -> ReferenceMap:
 def read_reference_map(path: str | Path) -> ReferenceMap:
     """Read a reference map file (YAML or JSON)."""
     source = str(path)
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PerceptionError(source, "file", exc.strerror or "cannot be read") from exc
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else "file"
-        raise PerceptionError(source, where, "not valid YAML") from exc
+    doc = read_yaml(path)
     return parse_reference_map(doc, source)

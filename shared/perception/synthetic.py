@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from .camera import CameraModel, read_calibration
 from .detect import DEFAULT_DICTIONARY, aruco_dictionary
@@ -24,6 +23,7 @@ from .extrinsics import pose_value
 from .frames import Array
 from .render import Plane, marker_plane, render, render_depth
 from .sources import Frame, FrameSource
+from .yamlfile import read_yaml
 
 Scene = Sequence[Plane] | Callable[[float], Sequence[Plane]]
 
@@ -121,12 +121,7 @@ def read_synthetic_scene(path: str | Path) -> SyntheticCamera:
     frames: 30                      # optional (1), fps (30), noise (0), blur_px (0), depth
     """
     source = str(path)
-    try:
-        doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise PerceptionError(source, "file", exc.strerror or "cannot be read") from exc
-    except yaml.YAMLError as exc:
-        raise PerceptionError(source, "file", "not valid YAML") from exc
+    doc = read_yaml(path)
     if not isinstance(doc, dict) or not isinstance(doc.get("markers"), list):
         raise PerceptionError(source, "markers", "missing: a synthetic scene lists its markers")
     camera = _camera_from(doc.get("camera"), source, Path(path).parent)

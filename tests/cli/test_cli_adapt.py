@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cli_docs import demo_doc, reference, scene_doc, write_json
+from formats_docs import demo_doc, reference, scene_doc, write_json
 
 from shared.cli.main import main
 from shared.cli.registry import COMMAND_MODULES, load_commands

@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from cli_docs import demo_doc, reference, scene_doc, write_json
+from formats_docs import demo_doc, reference, scene_doc, write_json
 
 from shared.cli.main import main
 from shared.engine.errors import InvalidDemonstration, InvalidScene, UnknownReference

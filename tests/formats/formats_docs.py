@@ -1,4 +1,4 @@
-"""Small valid documents for the format tests, to be broken one field at a time."""
+"""Small valid documents for the format and CLI tests, to be broken one field at a time."""
 
 from __future__ import annotations
 

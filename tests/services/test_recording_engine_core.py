@@ -7,12 +7,12 @@ can be off. What recording costs the loop is measured by ``make bench`` (section
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from recording_readback import rows, strip_points
 
 from services.engine.core import EngineCore, Mode
 from services.engine.recording import EngineRecording
@@ -22,9 +22,6 @@ from shared.contract.messages import DemonstrationMsg
 from shared.engine.examples import moved_target_scene, pick_and_place
 from shared.engine.model import Scene
 from shared.recording import new_run_id, paths
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recording"))
-from recording_readback import rows, strip_points
 
 F32_TOL = 1e-6  # [m]
 STEP_BUDGET = 20_000  # RK4 steps allowed per scene before a test gives up

@@ -4,7 +4,6 @@ move, Ctrl-C, then ``<recordings>/<run-id>/engine.rrd`` read back with rerun's o
 from __future__ import annotations
 
 import signal
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,13 +15,11 @@ from engine_stack import (
     running_stack,
     store_and_load,
 )
+from recording_readback import entity_paths, recording_ids, rows, strip_points
 
 from shared.contract.messages import AdaptedTrajectory
 from shared.engine.model import Demonstration
 from shared.recording import new_run_id, paths, recording_id
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recording"))
-from recording_readback import entity_paths, recording_ids, rows, strip_points
 
 F32_TOL = 1e-6  # [m] float32 keeps ~7 significant digits of coordinates below 1 m
 CONVERGE_TIMEOUT_S = 25.0  # [s] the RK4 relaxation of the example on a loaded 2-core machine

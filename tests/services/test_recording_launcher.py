@@ -11,6 +11,7 @@ import threading
 from pathlib import Path
 
 import yaml
+from recording_readback import entity_paths, recording_ids, rows
 from service_procs import REPO, free_port, wait_until
 
 from services.engine.__main__ import parse_args as engine_args
@@ -27,9 +28,6 @@ from services.launcher.procs import Output
 from shared.cli.registry import load_commands
 from shared.recording import new_run_id, paths, recording_id
 from shared.recording.recorder import is_run_id, viewer_listening, viewer_url
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recording"))
-from recording_readback import entity_paths, recording_ids, rows
 
 UP_TIMEOUT_S = 60.0  # [s] three interpreters and two setup commands on a loaded 2-core machine
 RUN_ID = "20261213T230000.000Z"
