@@ -34,6 +34,7 @@ from shared.contract.session import (
     load_config,
     open_unless_stopped,
     query,
+    reply,
 )
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
@@ -44,17 +45,6 @@ from .latest import LatestSlot, RateLimiter, Throttle
 from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")
-
-
-def _reply(query_: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
-    try:
-        with query_:  # leaving the block finalises the query for the querier
-            if ok:
-                query_.reply(key, payload)
-            else:
-                query_.reply_err(payload)
-    except Exception as exc:  # the querier gave up, or the session is closing
-        log.warning("could not reply on %s: %s", key, exc)
 
 
 def _error(code: str, message: str) -> bytes:
@@ -131,7 +121,7 @@ class EngineService:
         try:
             self.loads.put_nowait((query_, payload))
         except queue.Full:
-            _reply(query_, "", False, _error("busy", "load: too many requests, retry later"))
+            reply(query_, "", False, _error("busy", "load: too many requests, retry later"))
 
     def _answer(
         self, key: str, build: Callable[[], Message | None]
@@ -141,9 +131,9 @@ class EngineService:
                 msg = build()
             if msg is None:
                 what = "no demonstration loaded" if self.core.demo_name is None else "no scene yet"
-                _reply(query_, key, False, _error("not_found", f"{key}: {what}"))
+                reply(query_, key, False, _error("not_found", f"{key}: {what}"))
             else:
-                _reply(query_, key, True, encode(msg))
+                reply(query_, key, True, encode(msg))
 
         return on_query
 
@@ -232,11 +222,11 @@ class EngineService:
         while not self._stop.is_set() and (item := self.loads.get()) is not None:
             query_, payload = item
             try:
-                ok, reply = self._load(payload)
+                ok, answer = self._load(payload)
             except Exception as exc:  # a bug, or the session closing under us
                 log.exception("load failed")
-                ok, reply = False, _error("internal", f"load: {type(exc).__name__}: {exc}")
-            _reply(query_, self.topics.engine_load(), ok, reply)
+                ok, answer = False, _error("internal", f"load: {type(exc).__name__}: {exc}")
+            reply(query_, self.topics.engine_load(), ok, answer)
 
     def _load(self, payload: bytes) -> tuple[bool, bytes]:
         """Fetch a demonstration from the demostore and load it; ``(ok, reply payload)``."""

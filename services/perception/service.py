@@ -22,7 +22,7 @@ import zenoh
 
 from shared.contract.codec import DecodeError, decode, encode
 from shared.contract.messages import EngineStatus, ErrorReply, SceneUpdate
-from shared.contract.session import has_subscribers, load_config, open_unless_stopped
+from shared.contract.session import has_subscribers, load_config, open_unless_stopped, reply
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
 from shared.perception.sources import Frame, FrameSource
@@ -54,17 +54,6 @@ class _Throttle:
         if now - self._last.get(kind, -float("inf")) >= self.period_s:
             self._last[kind] = now
             log.warning("%s", message)
-
-
-def _reply(query_: zenoh.Query, key: str, payload: bytes, ok: bool = True) -> None:
-    try:
-        with query_:  # leaving the block finalises the query for the querier
-            if ok:
-                query_.reply(key, payload)
-            else:
-                query_.reply_err(payload)
-    except Exception as exc:  # the querier gave up, or the session is closing
-        log.warning("could not reply on %s: %s", key, exc)
 
 
 class PerceptionService:
@@ -118,7 +107,7 @@ class PerceptionService:
 
     def _on_world(self, query_: zenoh.Query) -> None:
         assert self.world is not None
-        _reply(query_, self.topics.sim_world(), encode(self.world.snapshot()))
+        reply(query_, self.topics.sim_world(), True, encode(self.world.snapshot()))
 
     def _on_world_set(self, query_: zenoh.Query) -> None:
         assert self.world is not None
@@ -127,10 +116,10 @@ class PerceptionService:
             payload = query_.payload.to_bytes() if query_.payload is not None else b""
             world = self.world.place(decode(payload, SceneUpdate))
         except (DecodeError, UnknownObject) as exc:
-            _reply(query_, key, encode(ErrorReply("bad_request", f"{key}: {exc}")), ok=False)
+            reply(query_, key, False, encode(ErrorReply("bad_request", f"{key}: {exc}")))
             return
         log.info("simulated world %d: %s", world.seq, _describe(world))
-        _reply(query_, key, encode(world))
+        reply(query_, key, True, encode(world))
 
     # -- the frame worker --------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ error reply ``b"Timeout"`` (:class:`QueryTimeout`), and a service's own error re
 from __future__ import annotations
 
 import json
+import logging
 import threading
 import time
 from collections.abc import Sequence
@@ -183,3 +184,22 @@ def has_subscribers(publisher: zenoh.Publisher) -> bool:
     (the 1.10 type stubs call the status a bool).
     """
     return bool(cast(Any, publisher.matching_status).matching)
+
+
+_log = logging.getLogger("shared.contract.session")
+
+
+def reply(query: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
+    """Answer ``query`` on the concrete ``key`` (an error reply when not ``ok``) and finalise it.
+
+    A querier that gave up, or a session that is closing, is logged, not raised: a queryable's
+    callback must never die on it.
+    """
+    try:
+        with query:  # leaving the block finalises the query for the querier
+            if ok:
+                query.reply(key, payload)
+            else:
+                query.reply_err(payload)
+    except Exception as exc:
+        _log.warning("could not reply on %s: %s", key, exc)
