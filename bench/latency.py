@@ -2,10 +2,11 @@
 
 The real processes run as ``make up`` runs them (hub, demostore, engine in its default ``solve``
 mode) on a free loopback port with a temporary store. A client imports the example task with
-n = 1,000 samples, loads it, then publishes scene updates moving the target back and forth
-(15 cm, 90°) and times each one until the converged trajectory answering it arrives. A second
-phase publishes at 30 Hz for a while and samples the engine's resident memory, to show that
-updates do not queue and memory stays flat.
+n = 1,000 samples, loads it, then publishes scene updates at 30 Hz, as a camera would, moving the
+target back and forth (15 cm, 90°), and times each one until the converged trajectory answering
+it arrives (an update superseded by the next before the engine took it is not answered: latest
+wins). A second phase goes on at 30 Hz for a while and samples the engine's resident memory, to
+show that updates do not queue and memory stays flat.
 """
 
 from __future__ import annotations
@@ -124,17 +125,24 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
             deadline = time.monotonic() + 10.0
             while not has_subscribers(pub) and time.monotonic() < deadline:
                 time.sleep(0.01)
-            latencies = []
+            # Updates at 30 Hz, as a camera sends them; each answer is matched by its sequence.
+            sent_at: dict[int, float] = {}
             seq = 1
+            t_start = time.perf_counter()
             for i in range(updates + 5):
                 base = scenes[i % 2]
                 msg = SceneUpdate(base.references, time.time(), seq, base.robot_start)
-                t0 = time.perf_counter()
+                time.sleep(max(0.0, t_start + i / 30.0 - time.perf_counter()))
+                sent_at[seq] = time.perf_counter()
                 pub.put(encode(msg))
-                arrived = answers.wait(seq, 10.0)
-                if arrived is not None and i >= 5:  # the first few warm the caches
-                    latencies.append(arrived - t0)
                 seq += 1
+            answers.wait(seq - 1, 10.0)
+            latencies = [
+                answers.arrived[k] - sent_at[k]
+                for k in sorted(sent_at)[5:]  # the first few warm the caches
+                if k in answers.arrived
+            ]
+            unanswered = updates + 5 - len(latencies) - 5
             engine = psutil.Process(procs["engine"].pid)
             rss, sent, t_start = [], 0, time.monotonic()
             while time.monotonic() - t_start < soak_s:
@@ -152,7 +160,8 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
     return [
         {
             "n": demo.n,
-            "updates": int(lat.size),
+            "updates_30hz": int(lat.size),
+            "superseded": unanswered,
             "p50_ms": float(np.percentile(lat, 50)),
             "p99_ms": float(np.percentile(lat, 99)),
             "max_ms": float(lat.max()),

@@ -8,6 +8,7 @@ import zenoh
 
 from shared.contract.codec import encode
 from shared.contract.messages import ErrorReply
+from shared.contract.session import reply as session_reply
 
 log = logging.getLogger("services.robot")
 
@@ -18,14 +19,6 @@ def error_payload(code: str, message: str) -> bytes:
 
 
 def reply(query_: object, key: str, ok: bool, payload: bytes) -> None:
-    """Answer ``query_`` (a :class:`zenoh.Query`, kept opaque by the core) on ``key`` and
-    finalise it; a querier that gave up is logged, not raised."""
+    """:func:`shared.contract.session.reply` for a query the core kept as an opaque handle."""
     assert isinstance(query_, zenoh.Query)
-    try:
-        with query_:  # leaving the block finalises the query for the querier
-            if ok:
-                query_.reply(key, payload)
-            else:
-                query_.reply_err(payload)
-    except Exception as exc:  # the querier gave up, or the session is closing
-        log.warning("could not reply on %s: %s", key, exc)
+    session_reply(query_, key, ok, payload)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import signal
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,6 @@ from engine_stack import (
     TOPICS,
     Collector,
     example,
-    moved_scene,
     publish_scene,
     running_stack,
     start,
@@ -30,7 +30,7 @@ from service_procs import START_TIMEOUT_S, free_port
 from shared.cli.main import main as pbd
 from shared.cli.robot import robot_state
 from shared.contract.demostore_api import DemoRef
-from shared.contract.messages import DemonstrationMsg
+from shared.contract.messages import DemonstrationMsg, ReferenceEntry, SceneUpdate
 from shared.contract.session import request, wait_for_token
 from shared.engine.pose import quat_angle
 
@@ -93,18 +93,18 @@ def test_teach_store_adapt_execute(tmp_path: Path, capsys: pytest.CaptureFixture
         assert taught.gripper is not None and taught.gripper[0] == pytest.approx(0.04)
         assert taught.gripper[-1] == pytest.approx(0.0)
 
-        # Adapt: load the taught demonstration, move the cup 3 cm, wait for convergence.
+        # Adapt: load the taught demonstration, move cup and tray 3 cm, wait for convergence.
         assert pbd(["engine", "load", "sweep", *hub]) == 0
         collector = Collector(session)
-        cup = next(r for r in taught.references if r.id == "cup")
-        moved = cup.pose[:3] + np.array([0.03, 0.03, 0.0])
-        demo = example()
-        scene = moved_scene(demo, "cup", moved, 30.0, seq=1)
-        publish_scene(session, scene)
+        shift = np.array([0.03, 0.03, 0.0, 0.0, 0.0, 0.0, 0.0])  # [m]; orientations kept
+        refs = tuple(ReferenceEntry(r.id, r.pose + shift, r.radius) for r in taught.references)
+        publish_scene(session, SceneUpdate(refs, time.time(), 1))
         adapted = collector.converged(1, timeout_s=20.0)
         collector.close()
         assert adapted.demo_name == "sweep"
-        assert np.max(np.linalg.norm(adapted.poses[:, :3] - taught.poses[:, :3], axis=1)) > 0.01
+        # The end follows the tray (the robot would not get there by staying where it was).
+        assert np.linalg.norm(adapted.poses[-1, :3] - (taught.poses[-1, :3] + shift[:3])) < 0.01
+        assert np.linalg.norm(adapted.poses[-1, :3] - taught.poses[-1, :3]) > 0.03
 
         # Execute: the tool ends at the adapted trajectory's last pose (IK accuracy).
         assert pbd(["robot", "execute", *hub]) == 0, stack.logs()
