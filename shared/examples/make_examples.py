@@ -35,12 +35,12 @@ CUP = (0.50, -0.15, 0.045)  # centre of the cup's bounding sphere [m]
 CUP_YAW = 30.0  # [deg]
 TRAY = (0.42, 0.22, 0.015)
 TRAY_YAW = 0.0
-START = (0.35, 0.0, 0.30)
+START = (0.45, 0.0, 0.35)  # the simulated arm rests here (services/robot)
 
 # The moved scene: the cup 15 cm away (9 cm in x, 12 cm in y) and turned 90°.
 MOVED_CUP = (CUP[0] + 0.09, CUP[1] + 0.12, CUP[2])
 MOVED_CUP_YAW = CUP_YAW + 90.0
-MOVED_START = (0.33, 0.03, 0.31)
+MOVED_START = (0.43, 0.03, 0.36)
 MOVED_START_YAW = 10.0
 
 

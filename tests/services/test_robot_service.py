@@ -211,9 +211,11 @@ def test_the_watchdog_stops_an_execute_that_is_not_renewed(robot: Robot) -> None
 
 
 def test_an_infeasible_trajectory_is_reported_and_not_executed(robot: Robot) -> None:
-    demo = example()  # the bundled pick-and-place starts out of this arm's reach
+    demo = example()
+    far = demo.poses.copy()
+    far[:, 0] += 1.0  # the bundled pick-and-place a metre farther out: beyond this arm's reach
     now = time.time()
-    traj = AdaptedTrajectory(demo.name, demo.times, demo.poses, 1, 0.0, 0.0, True, 4, now, now)
+    traj = AdaptedTrajectory(demo.name, demo.times, far, 1, 0.0, 0.0, True, 4, now, now)
     publish_trajectory(robot, traj)
     held = robot.state().tool_pose
     before = robot.status().errors.get("infeasible", 0)
