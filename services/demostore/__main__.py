@@ -7,7 +7,7 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 from shared.contract.topics import DEFAULT_PREFIX
 
 from .service import DemostoreConfig, log, run
@@ -21,23 +21,7 @@ def parse_args(argv: list[str] | None = None) -> DemostoreConfig:
         description="Serve versioned demonstrations from SQLite over Zenoh queryables.",
     )
     parser.add_argument("--db", type=Path, default=defaults.db, help="SQLite file of the store")
-    parser.add_argument(
-        "--connect",
-        action="append",
-        default=[],
-        metavar="ENDPOINT",
-        help="hub endpoint (repeatable); default from deploy/zenoh/client.json5: "
-        "tcp/127.0.0.1:7447",
-    )
-    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
-    parser.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=None,
-        metavar="SECONDS",
-        help="give up if the hub is not reachable within this time (default: wait forever)",
-    )
-    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    add_client_arguments(parser, DEFAULT_PREFIX)
     args = parser.parse_args(argv)
     configure_logging(args.log_level)
     return DemostoreConfig(

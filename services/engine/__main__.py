@@ -8,7 +8,7 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import FORCE_LAWS, EngineParams
@@ -26,22 +26,7 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
         prog="python -m services.engine",
         description="Adapt the loaded demonstration to the newest scene, online, over Zenoh.",
     )
-    parser.add_argument(
-        "--connect",
-        action="append",
-        default=[],
-        metavar="ENDPOINT",
-        help="hub endpoint (repeatable); default from deploy/zenoh/client.json5: "
-        "tcp/127.0.0.1:7447",
-    )
-    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
-    parser.add_argument(
-        "--connect-timeout",
-        type=float,
-        default=None,
-        metavar="SECONDS",
-        help="give up if the hub is not reachable within this time (default: wait forever)",
-    )
+    add_client_arguments(parser, DEFAULT_PREFIX)
     parser.add_argument(
         "--mode",
         choices=MODES,
@@ -77,7 +62,6 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
         metavar="HOST:PORT",
         help="also stream to a live Rerun viewer there, if one listens (empty: file only)",
     )
-    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
     args = parser.parse_args(argv)
     # The recorder takes any folder name; the launcher's ids sort by time, which latest_run
     # (make replay) relies on, so anything else is refused here rather than silently unfindable.

@@ -7,6 +7,7 @@ handler only sets the event, and the main thread then closes the session.
 
 from __future__ import annotations
 
+import argparse
 import logging
 import signal
 import threading
@@ -32,3 +33,25 @@ def configure_logging(level: str = "INFO") -> None:
     logging.basicConfig(
         level=level.upper(), format="%(asctime)s %(levelname)s %(name)s: %(message)s"
     )
+
+
+def add_client_arguments(parser: argparse.ArgumentParser, prefix_default: str) -> None:
+    """The options every client service takes: ``--connect`` (repeatable), ``--prefix``,
+    ``--connect-timeout`` [s] and ``--log-level``."""
+    parser.add_argument(
+        "--connect",
+        action="append",
+        default=[],
+        metavar="ENDPOINT",
+        help="hub endpoint (repeatable); default from deploy/zenoh/client.json5: "
+        "tcp/127.0.0.1:7447",
+    )
+    parser.add_argument("--prefix", default=prefix_default, help="topic prefix of the system")
+    parser.add_argument(
+        "--connect-timeout",
+        type=float,
+        default=None,
+        metavar="SECONDS",
+        help="give up if the hub is not reachable within this time (default: wait forever)",
+    )
+    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
