@@ -1,4 +1,7 @@
-"""``pbd eval synthetic|rail``: the paper's Experiment 1 (Section IV-A) with baselines.
+"""``pbd eval synthetic|rail|experiment2``: the paper's Experiments 1 and 2 (Section IV-A).
+
+``synthetic`` and ``rail`` run Experiment 1 with baselines; ``experiment2`` runs the qualitative
+tasks T2–T4 (:mod:`shared.evaluation.experiment2`) and writes their figures.
 
 Every ordered pair (input, output) of demonstrations: the output is adapted to the input's
 references and start pose and compared with the input's trajectory by MSD and R²
@@ -9,6 +12,7 @@ Examples::
 
     pbd eval synthetic --per-series 4 --seed 0 -o out/synthetic
     pbd eval rail --data data/rail --task REACHING --within-user -o out/rail
+    pbd eval experiment2 -o out/experiment2 --record
 """
 
 from __future__ import annotations
@@ -129,6 +133,45 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "zero-distance filter, IV-A)",
     )
     _common(rail, "eval-rail")
+    experiment2 = sub.add_parser(
+        "experiment2",
+        help="the qualitative tasks T2-T4 (shared.evaluation.experiment2)",
+        description="Experiment 2: bow and arrowhead (T2), ironing (T3), obstacle (T4); "
+        "3-D figures, numbers in experiment2.json, optionally Rerun recordings.",
+    )
+    experiment2.add_argument(
+        "-o",
+        "--output",
+        metavar="DIR",
+        default="eval-experiment2",
+        help="folder for figures and numbers (default: eval-experiment2)",
+    )
+    experiment2.add_argument(
+        "--record",
+        action="store_true",
+        help="also write DIR/rerun/<task>.rrd: the RK4 relaxation of every run, replayable",
+    )
+    experiment2.add_argument(
+        "--every",
+        type=_positive_int,
+        default=10,
+        metavar="K",
+        help="with --record, log every K-th iteration (default: 10)",
+    )
+    experiment2.add_argument(
+        "--samples",
+        type=_positive_int,
+        default=300,
+        metavar="N",
+        help="samples of the T2/T4 demonstration, T3 has 4N/3 (default: 300; at least 60)",
+    )
+    experiment2.add_argument(
+        "--engine-method",
+        choices=("simulate", "solve"),
+        default="simulate",
+        help="how T2 and T3 reach equilibrium (default: simulate, the paper's RK4; T4 is always "
+        "simulated)",
+    )
 
 
 def _synthetic_items(args: argparse.Namespace) -> list[Item]:
@@ -210,8 +253,40 @@ def _groups(items: list[Item]) -> list[str]:
     return list(dict.fromkeys(item.group for item in items))
 
 
+def _run_experiment2(args: argparse.Namespace) -> int:
+    from shared.evaluation.experiment2 import run_experiment2
+
+    if args.samples < 60:  # T3's generator needs 80 samples: 4/3 of 60
+        raise UsageError(f"--samples: at least 60, got {args.samples}")
+    folder = _prepare_output(args.output)
+    summary = run_experiment2(folder, args.samples, args.record, args.every, args.engine_method)
+    for d_max, t2 in summary["T2"].items():
+        print(
+            f"T2 d_max {d_max} m: {t2['iterations']} iterations ({t2['method']}), arrowhead "
+            f"error {t2['arrowhead_position_error_m'] * 1e3:.2g} mm, "
+            f"{t2['arrowhead_orientation_error_deg']:.2g} deg in the target's frame"
+        )
+    t3 = summary["T3"]
+    print(
+        f"T3: {t3['iterations']} iterations, strokes error "
+        f"{t3['strokes_position_error_m'] * 1e3:.2g} mm in the board's frame, grasp/release "
+        f"{max(t3['grasp_position_error_m'], t3['release_position_error_m']) * 1e3:.2g} mm in "
+        f"the iron's frame, gripper with its samples: {t3['gripper_unchanged']}"
+    )
+    t4 = summary["T4"]
+    print(
+        f"T4: {t4['iterations_with_obstacle']} iterations, smallest clearance "
+        f"{t4['min_clearance_during_m'] * 100:.2f} cm during, "
+        f"{t4['min_clearance_at_rest_m'] * 100:.2f} cm at rest"
+    )
+    print(f"results in {folder}")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
     """Load, check options and output folder, run the protocol, write the folder, summarise."""
+    if args.source == "experiment2":
+        return _run_experiment2(args)
     methods = _methods(args)
     items = _synthetic_items(args) if args.source == "synthetic" else _rail_items(args)
     pair_filter = PairFilter(
@@ -251,7 +326,7 @@ def _one_line(summary: dict[str, object]) -> str:
 
 COMMAND = Command(
     name="eval",
-    help="the paper's Experiment 1 (cross-validation) with baselines",
+    help="the paper's Experiment 1 (cross-validation) with baselines, and Experiment 2",
     configure=configure,
     run=run,
 )
