@@ -33,6 +33,7 @@ services:
            --run-id, "{run_id}", --recordings, "{recordings}", "--viewer={viewer}"]
     subscribes:
       scene/update: pbd.scene_update/1
+      robot/state: pbd.robot_state/1  # the resting arm's tool pose: the start of a scene without one
     publishes:
       engine/trajectory: pbd.adapted_trajectory/1
       engine/status: pbd.engine_status/1
@@ -61,8 +62,14 @@ services:
       - deploy/perception/markers.yml
       - --world
       - deploy/perception/world.yml
+      - --run-id
+      - "{run_id}"
+      - --recordings
+      - "{recordings}"
+      - "--viewer={viewer}"
     subscribes:
       engine/status: pbd.engine_status/1
+      engine/trajectory: pbd.adapted_trajectory/1  # projected into the recorded image only
     publishes:
       perception/references: pbd.reference_poses/1
       scene/update: pbd.scene_update/1
@@ -75,7 +82,8 @@ services:
   # one), records teaching (`pbd teach`) and is moved by `pbd guide` (docs/messages.md).
   - name: robot
     module: services.robot
-    args: [--connect, "{endpoint}", --backend, sim]
+    args: [--connect, "{endpoint}", --backend, sim,
+           --run-id, "{run_id}", --recordings, "{recordings}", "--viewer={viewer}"]
     subscribes:
       engine/trajectory: pbd.adapted_trajectory/1
       robot/command: pbd.robot_command/1

@@ -11,8 +11,17 @@ raised, because one bad message on the network must never stop the engine:
 - ``invalid_scene``: the engine cannot apply the scene for another reason;
 - ``missing_reference``: a scene lacks some of the demonstration's references (applied; those
   keep their demonstrated poses);
+- ``robot_state``: a ``robot/state`` payload that is not a valid ``RobotState`` (ignored);
 - ``bad_request``, ``unknown_demo``, ``invalid_demo``, ``demostore``: refused ``load`` requests,
   counted by the adapter through :meth:`EngineCore.count`.
+
+The robot start. A scene with ``robot_start`` is adapted from that pose. A scene without one is
+adapted from the robot's newest tool pose (``robot/state``, :meth:`EngineCore.handle_robot_state`)
+while the arm is at rest; while it moves, the start in use stays, because a pose in the middle of
+the trajectory being executed is no start to re-plan from. When the resting arm stands more than
+:data:`START_TOLERANCE_M` or :data:`START_TOLERANCE_RAD` from the start in use (it finished a
+motion, or was guided), the current scene is applied again from the new pose. Without any robot
+state the demonstrated start is kept, as before there was a robot.
 
 Modes: ``simulate`` steps the RK4 simulation (III-D) a little at a time, online; ``solve`` jumps
 to the equilibrium with Newton's method after each scene change (linear law only), then rests.
@@ -20,22 +29,38 @@ to the equilibrium with Newton's method after each scene change (linear law only
 
 from __future__ import annotations
 
+import math
 import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
+import numpy as np
+
 from shared.contract.codec import DecodeError, decode
 from shared.contract.convert import demonstration_from_msg, reference_to_entry, scene_from_msg
-from shared.contract.messages import AdaptedTrajectory, DemonstrationMsg, EngineStatus, SceneUpdate
+from shared.contract.fields import Array
+from shared.contract.messages import (
+    AdaptedTrajectory,
+    DemonstrationMsg,
+    EngineStatus,
+    RobotState,
+    SceneUpdate,
+)
 from shared.engine.equilibrium import solve_equilibrium
 from shared.engine.errors import EngineError, InvalidParameters, UnknownReference
 from shared.engine.params import EngineParams
+from shared.engine.pose import quat_angle
 from shared.engine.simulation import ParticleSimulation
 
 Mode = Literal["simulate", "solve"]
 MODES: tuple[Mode, ...] = ("simulate", "solve")
+
+#: A resting arm farther than this from the start in use moves the start (the trajectory
+#: re-adapts); closer, IK accuracy and measurement noise would restart the adaptation for nothing.
+START_TOLERANCE_M = 1e-3  # [m]
+START_TOLERANCE_RAD = math.radians(0.5)  # [rad]
 
 
 @dataclass(frozen=True)
@@ -55,6 +80,7 @@ class _Loaded:
     msg: DemonstrationMsg
     sim: ParticleSimulation
     scene: SceneUpdate | None = None  # the last applied update, None: the demonstrated scene
+    start: Array | None = None  # the robot start in use (scene's or robot's), None: demonstrated
     solve_pending: bool = False
     exhausted: bool = False  # max_steps ran out before convergence
     loaded_at: float = field(default_factory=time.time)
@@ -74,7 +100,11 @@ class EngineCore:
         self.scenes_received = 0
         self.scenes_applied = 0
         self.revision = 0  # bumped on every change a subscriber should hear about
+        self.restarts = 0  # scenes applied again because the resting arm moved the start
         self._loaded: _Loaded | None = None
+        # Only the newest robot measurement matters (latest wins): its tool pose and motion.
+        self._robot_pose: Array | None = None
+        self._robot_moving = False
 
     # -- inputs ------------------------------------------------------------------------------
 
@@ -108,16 +138,12 @@ class EngineCore:
         if loaded is None:
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
         try:
-            loaded.sim.set_scene(scene_from_msg(msg))
+            self._apply(loaded, msg, self._start_for(loaded, msg))
         except UnknownReference as exc:
             return self._refuse("unknown_reference", f"scene {msg.seq}: {exc}")
         except EngineError as exc:
             return self._refuse("invalid_scene", f"scene {msg.seq}: {exc}")
-        loaded.scene = msg
-        loaded.solve_pending = self.mode == "solve"
-        loaded.exhausted = False
         self.scenes_applied += 1
-        self.revision += 1
         missing = loaded.sim.missing_references
         if missing:
             self.errors["missing_reference"] += 1
@@ -128,6 +154,49 @@ class EngineCore:
                 "keeping the demonstrated poses",
             )
         return SceneOutcome(True, msg.seq)
+
+    def handle_robot_state(self, payload: bytes) -> SceneOutcome | None:
+        """Keep the robot's newest tool pose; if the arm rests away from the start in use and the
+        scene has no ``robot_start``, apply the scene again from that pose (the outcome).
+
+        None when nothing changed (the common case at the robot's 100 Hz).
+        """
+        try:
+            state = decode(payload, RobotState)
+        except DecodeError as exc:
+            return self._refuse("robot_state", f"robot/state: {exc}")
+        self._robot_pose, self._robot_moving = state.tool_pose, state.moving
+        lo = self._loaded
+        if state.moving or lo is None or lo.scene is None or lo.scene.robot_start is not None:
+            return None
+        in_use = self.start_in_use
+        if in_use is None or not start_moved(in_use, state.tool_pose):
+            return None
+        try:
+            self._apply(lo, lo.scene, state.tool_pose)
+        except EngineError as exc:  # it applied before; only a new start could be refused
+            return self._refuse("invalid_scene", f"scene {lo.scene.seq} from the robot: {exc}")
+        self.restarts += 1
+        return SceneOutcome(True, lo.scene.seq)
+
+    def _start_for(self, lo: _Loaded, msg: SceneUpdate) -> Array | None:
+        """The robot start to adapt ``msg`` from (None: the demonstrated start)."""
+        if msg.robot_start is not None:
+            return msg.robot_start  # the sender knows best
+        if self._robot_pose is None:
+            return None  # no robot heard of: the demonstrated start, as without a robot
+        if self._robot_moving:
+            return lo.start  # a mid-motion pose is no start: keep the one being executed
+        return self._robot_pose
+
+    def _apply(self, lo: _Loaded, msg: SceneUpdate, start: Array | None) -> None:
+        """Adapt to ``msg`` from ``start`` from now on; raises EngineError (nothing changed)."""
+        scene = msg if start is msg.robot_start else replace(msg, robot_start=start)
+        lo.sim.set_scene(scene_from_msg(scene))
+        lo.scene, lo.start = msg, start
+        lo.solve_pending = self.mode == "solve"
+        lo.exhausted = False
+        self.revision += 1
 
     def _refuse(self, kind: str, message: str) -> SceneOutcome:
         self.count(kind)
@@ -190,6 +259,16 @@ class EngineCore:
     def scene(self) -> SceneUpdate | None:
         """The last applied scene update, None before any (or when idle)."""
         return None if self._loaded is None else self._loaded.scene
+
+    @property
+    def start_in_use(self) -> Array | None:
+        """The start pose the simulation adapts from (the scene's, the robot's or the
+        demonstrated one); None when idle or when the demonstration links no start."""
+        lo = self._loaded
+        slot = None if lo is None else lo.sim.links.start_slot
+        if lo is None or slot is None:
+            return None  # nothing linked to a start: no start to move
+        return lo.start if lo.start is not None else lo.sim.links.slot_poses_demo[slot]
 
     @property
     def demo_name(self) -> str | None:
@@ -256,3 +335,9 @@ class EngineCore:
         if lo.scene is None:
             return SceneUpdate(references=refs, source_time=lo.loaded_at, seq=0)
         return replace(lo.scene, references=refs)
+
+
+def start_moved(start: Array, pose: Array) -> bool:
+    """Whether ``pose`` is farther than the start tolerances (metres, radians) from ``start``."""
+    far = float(np.linalg.norm(pose[:3] - start[:3])) > START_TOLERANCE_M
+    return far or float(quat_angle(start[3:], pose[3:])) > START_TOLERANCE_RAD

@@ -4,6 +4,10 @@ Threads and why:
 - the scene subscriber's callback only copies the payload into a :class:`LatestSlot`; decoding
   and applying happen on the worker, so a burst of updates costs the callback nothing and the
   worker always picks up the newest scene;
+- the robot's measurements (``robot/state``, 100 Hz) go to a one-sample ring channel, without
+  a Python callback (one per sample cost ~2 % of a core); the worker takes the newest one before
+  each scene and at least every ``ROBOT_POLL_S`` while idle, and the core keeps its tool pose as
+  the start (core.py);
 - the **worker** applies scenes, steps the simulation in short chunks (``chunk_s``) and publishes
   the trajectory at most ``max_rate_hz`` times a second, always including the converged one;
 - the **control** worker answers ``load`` queries: it queries the demostore, which must not
@@ -46,6 +50,10 @@ from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")
 
+#: [s] An idle worker looks at the robot's newest state this often: soon enough to re-adapt
+#: when the arm comes to rest; waking at the robot's 100 Hz would cost ~5 % of a core for nothing.
+ROBOT_POLL_S = 0.1
+
 
 def _error(code: str, message: str) -> bytes:
     return encode(ErrorReply(code, " ".join(message.split())[:1000]))
@@ -68,6 +76,7 @@ class EngineService:
         self.topics = Topics(config.prefix)
         self.lock = threading.Lock()
         self.scenes: LatestSlot[bytes] = LatestSlot()
+        self._robot_sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]] | None = None  # by start()
         self.loads: queue.Queue[tuple[zenoh.Query, bytes] | None] = queue.Queue(16)
         self._stop = threading.Event()
         self._throttle = Throttle(log)
@@ -84,6 +93,10 @@ class EngineService:
         """Declare the subscriber and queryables and start the workers."""
         t = self.topics
         self.session.declare_subscriber(t.scene_update(), self._on_scene)
+        # Latest wins in Zenoh itself: only the newest measurement waits for the worker.
+        self._robot_sub = self.session.declare_subscriber(
+            t.robot_state(), zenoh.handlers.RingChannel(1)
+        )
         self.session.declare_queryable(t.engine_load(), self._on_load)
         # Late joiners: the current scene, and the current trajectory and status on the keys
         # they are published on.
@@ -154,6 +167,7 @@ class EngineService:
         published = -1  # core revision last published
         last_status = -float("inf")
         while not self._stop.is_set():
+            self._take_robot_state()  # first: a scene taken below starts from the newest pose
             taken = self.scenes.take()
             if taken is not None:
                 with self.lock:
@@ -178,7 +192,24 @@ class EngineService:
             if not busy:
                 pending = revision != published
                 next_status = last_status + self.config.heartbeat_s - now
-                self.scenes.wait(limiter.wait_s(now) if pending else max(next_status, 0.0))
+                wait_s = limiter.wait_s(now) if pending else max(next_status, 0.0)
+                self.scenes.wait(min(wait_s, ROBOT_POLL_S))
+
+    def _take_robot_state(self) -> None:
+        """Hand the newest robot measurement to the core; log when it moves the start."""
+        sample = None if self._robot_sub is None else self._robot_sub.try_recv()
+        if sample is None:
+            return
+        with self.lock:
+            outcome = self.core.handle_robot_state(sample.payload.to_bytes())
+            if outcome is not None and outcome.applied:
+                self.recording.scene_applied(self.core.scene, self.core.simulation)
+        if outcome is None:
+            return
+        if outcome.error is not None:
+            self._throttle.warn("robot-state", f"robot state refused: {outcome.error}")
+        else:
+            log.info("the arm rests at a new start: scene %s adapts from it", outcome.seq)
 
     def _advance(self) -> None:
         """One chunk of simulation, recorded step by step (call under the lock)."""

@@ -32,6 +32,9 @@ class PerceptionConfig:
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
         reopen_s: pause before reopening a source that stopped delivering [s].
         summary_s: period of the log line with frame rate and timing [s]; ≤ 0: never.
+        run_id: the run to record into (``recordings/<run-id>/perception.rrd``); None: none.
+        recordings: root folder of the recordings.
+        viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
     """
 
     camera: Path = DEPLOY / "camera.yml"
@@ -47,3 +50,6 @@ class PerceptionConfig:
     connect_timeout_s: float | None = None
     reopen_s: float = 1.0
     summary_s: float = 30.0
+    run_id: str | None = None
+    recordings: Path = Path("recordings")
+    viewer: str | None = None

@@ -51,6 +51,7 @@ class FrameOutcome:
     poses: ReferencePoses | None = None
     scene: SceneUpdate | None = None
     error: str | None = None
+    result: PerceptionResult | None = None  # the pipeline's output (for the recording)
 
 
 def angle_between(q1: Array, q2: Array) -> float:
@@ -103,7 +104,7 @@ class PerceptionCore:
         # The pipeline stamps in the source's clock (seconds since the start for a video).
         offset = source_time - frame.stamp
         return FrameOutcome(
-            self._poses(result, source_time, offset), self._scene(result, source_time)
+            self._poses(result, source_time, offset), self._scene(result, source_time), None, result
         )
 
     def _poses(self, result: PerceptionResult, source_time: float, offset: float) -> ReferencePoses:

@@ -21,7 +21,7 @@ import time
 import zenoh
 
 from shared.contract.codec import DecodeError, decode, encode
-from shared.contract.messages import EngineStatus, ErrorReply, SceneUpdate
+from shared.contract.messages import AdaptedTrajectory, EngineStatus, ErrorReply, SceneUpdate
 from shared.contract.session import has_subscribers, load_config, open_unless_stopped, reply
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
@@ -29,6 +29,7 @@ from shared.perception.sources import Frame, FrameSource
 
 from .config import PerceptionConfig
 from .core import PerceptionCore
+from .recording import PerceptionRecording
 from .simworld import SimWorld, UnknownObject
 from .sources import SourceSpec
 
@@ -67,8 +68,10 @@ class PerceptionService:
         session: zenoh.Session,
         config: PerceptionConfig,
         world: SimWorld | None = None,
+        recording: PerceptionRecording | None = None,
     ) -> None:
         self.core, self.source, self.spec = core, source, spec
+        self.recording = recording
         self.session, self.config, self.world = session, config, world
         self.topics = Topics(config.prefix)
         self._stop = threading.Event()
@@ -83,6 +86,10 @@ class PerceptionService:
         """Declare the subscriber and queryables and start the worker."""
         t = self.topics
         self.session.declare_subscriber(t.engine_status(), self._on_engine_status)
+        if self.recording is not None and self.recording.enabled:
+            self.recording.start()
+            # Only to draw the engine's answer into the recorded image.
+            self.session.declare_subscriber(t.adapted_trajectory(), self._on_trajectory)
         if self.world is not None:
             self.session.declare_queryable(t.sim_world(), self._on_world)
             self.session.declare_queryable(t.sim_world_set(), self._on_world_set)
@@ -93,6 +100,8 @@ class PerceptionService:
         self._stop.set()
         self._worker.join(timeout_s)
         self.source.close()
+        if self.recording is not None:
+            self.recording.close()
         log.info("%s", self.core.summary())
 
     # -- callbacks (Zenoh threads: return quickly) -------------------------------------------
@@ -104,6 +113,13 @@ class PerceptionService:
             return
         if status.state == "ready":  # loaded, adapting to the demonstrated scene
             self.core.request_scene()
+
+    def _on_trajectory(self, sample: zenoh.Sample) -> None:
+        assert self.recording is not None
+        try:
+            self.recording.trajectory(decode(sample.payload.to_bytes(), AdaptedTrajectory))
+        except DecodeError:
+            return
 
     def _on_world(self, query_: zenoh.Query) -> None:
         assert self.world is not None
@@ -192,6 +208,8 @@ class PerceptionService:
             if not has_subscribers(self._scene_pub):
                 # Nobody heard it (no engine yet, or its subscriber not routed): say it again.
                 self.core.request_scene()
+        if self.recording is not None and outcome.result is not None:
+            self.recording.frame(frame.image, outcome.result, stamp)  # after publishing
         return True
 
 
@@ -218,7 +236,10 @@ def run(
     if session is None:
         return
     with session:
-        service = PerceptionService(core, source, spec, session, config, world)
+        recording = PerceptionRecording.open(
+            config.run_id, config.recordings, config.viewer, core.pipeline.config
+        )
+        service = PerceptionService(core, source, spec, session, config, world, recording)
         service.start()
         liveliness = session.liveliness()
         try:

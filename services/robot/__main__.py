@@ -4,17 +4,21 @@ from __future__ import annotations
 
 import argparse
 import threading
+from pathlib import Path
 
 import zenoh
 
 from shared.contract.lifecycle import configure_logging, stop_on_signals
 from shared.contract.session import load_config, open_unless_stopped
 from shared.contract.topics import DEFAULT_PREFIX
+from shared.recording import BUNDLED_URDF
+from shared.recording.recorder import is_run_id
 from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
 
 from .config import RobotConfig
 from .core import RobotCore
 from .guide import ready_joints
+from .recording import RobotRecording
 from .service import RobotService, log
 
 # The driver's own watchdog guards the state loop itself (it feeds the driver every tick):
@@ -54,8 +58,26 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         help=f"with --follow: stop when the engine is silent for S s "
         f"(default {d.follow_watchdog_s:g})",
     )
+    parser.add_argument(
+        "--run-id", help="record into this run (recordings/<run-id>/robot.rrd); default: none"
+    )
+    parser.add_argument(
+        "--recordings",
+        type=Path,
+        default=d.recordings,
+        metavar="DIR",
+        help="root folder of the recordings (default: recordings)",
+    )
+    parser.add_argument(
+        "--viewer",
+        default="",
+        metavar="HOST:PORT",
+        help="also stream to a live Rerun viewer there, if one listens (empty: file only)",
+    )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
     args = parser.parse_args(argv)
+    if args.run_id is not None and not is_run_id(args.run_id):  # latest_run only finds these
+        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
     configure_logging(args.log_level)
     try:
         return RobotConfig(
@@ -67,6 +89,9 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
             follow=args.follow,
             watchdog_s=args.watchdog,
             follow_watchdog_s=args.follow_watchdog,
+            run_id=args.run_id,
+            recordings=args.recordings,
+            viewer=args.viewer or None,
         )
     except ValueError as exc:
         parser.error(str(exc))
@@ -91,7 +116,10 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         return
     with session:
         driver.connect()
-        service = RobotService(RobotCore(config), driver, session, config)
+        # The driver's own URDF, so that the recorded joints are the ones it reports.
+        urdf = Path(arm.source) if Path(arm.source).is_file() else BUNDLED_URDF
+        recording = RobotRecording.open(config.run_id, config.recordings, config.viewer, urdf)
+        service = RobotService(RobotCore(config), driver, session, config, recording)
         service.start()
         try:
             # Declared last: whoever sees the token can command the robot at once.

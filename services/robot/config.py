@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
 
@@ -25,6 +26,9 @@ class RobotConfig:
         status_period_s: RobotStatus heartbeat period while nothing changes [s].
         teach_max_s: longest recording [s]; the recording stops there (and says so).
         query_timeout_s: how long a query to the engine may take [s].
+        run_id: the run to record into (``recordings/<run-id>/robot.rrd``); None: no recording.
+        recordings: root folder of the recordings.
+        viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
     """
 
     connect: tuple[str, ...] = ()
@@ -38,6 +42,9 @@ class RobotConfig:
     status_period_s: float = 1.0
     teach_max_s: float = 600.0
     query_timeout_s: float = 2.0
+    run_id: str | None = None
+    recordings: Path = Path("recordings")
+    viewer: str | None = None
 
     def __post_init__(self) -> None:
         for name in ("rate_hz", "watchdog_s", "follow_watchdog_s", "status_period_s"):

@@ -260,6 +260,10 @@ class RobotCore:
             errors=dict(self.errors),
         )
 
+    def moving(self, state: DriverState) -> bool:
+        """Whether the arm is executing or guided at ``state`` (``RobotState.moving``)."""
+        return self._moving(state)
+
     def _moving(self, state: DriverState) -> bool:
         # A measurement taken before the driver took the newest job predates that motion.
         run = self.execution

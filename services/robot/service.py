@@ -43,6 +43,7 @@ from .config import RobotConfig
 from .core import Job, RobotCore, Tick
 from .guide import guided
 from .queries import on_guide, on_teach_start, on_teach_stop
+from .recording import RobotRecording
 from .replies import error_payload as _error
 from .replies import reply as _reply
 
@@ -53,12 +54,18 @@ class RobotService:
     """Wires a :class:`RobotCore` and a connected driver to a session; start, then shutdown."""
 
     def __init__(
-        self, core: RobotCore, driver: RobotDriver, session: zenoh.Session, config: RobotConfig
+        self,
+        core: RobotCore,
+        driver: RobotDriver,
+        session: zenoh.Session,
+        config: RobotConfig,
+        recording: RobotRecording | None = None,
     ) -> None:
         self.core = core
         self.driver = driver
         self.session = session
         self.config = config
+        self.recording = recording
         self.topics = Topics(config.prefix)
         self.lock = threading.Lock()
         self.jobs: queue.Queue[Job | None] = queue.Queue(64)
@@ -83,6 +90,8 @@ class RobotService:
         s.declare_queryable(t.robot_teach("stop"), functools.partial(on_teach_stop, self))
         s.declare_queryable(t.robot_guide(), functools.partial(on_guide, self))
         self._state = self.driver.state()
+        if self.recording is not None:
+            self.recording.start()
         self._loop.start()
         self._worker.start()
 
@@ -95,6 +104,8 @@ class RobotService:
             if thread.is_alive():
                 thread.join(1.0)  # an IK solve in progress ends on its own; do not wait for it
         self.driver.disconnect()
+        if self.recording is not None:
+            self.recording.close()
 
     # -- callbacks (Zenoh threads: return quickly) ---------------------------------------
 
@@ -250,8 +261,13 @@ class RobotService:
             with self.lock:
                 self._state = state
                 revision = self.core.revision
-            msg = RobotState(state.joint_positions, state.tool_pose, time.time(), state.gripper)
+                moving = self.core.moving(state)  # the engine takes no start from a moving arm
+            msg = RobotState(
+                state.joint_positions, state.tool_pose, time.time(), state.gripper, moving
+            )
             self._state_pub.put(encode(msg))
+            if self.recording is not None:  # hands the state over; logged at ≤ 30 Hz elsewhere
+                self.recording.offer(state, msg.source_time)
             if revision != published or now - last_status >= self.config.status_period_s:
                 self._status_pub.put(encode(self.status()))
                 published, last_status = revision, now

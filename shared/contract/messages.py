@@ -52,7 +52,7 @@ class SceneUpdate:
     references: tuple[ReferenceEntry, ...]  # ids unique; missing ones keep their demonstrated pose
     source_time: float  # [s] Unix time the scene was observed
     seq: int  # ≥ 0, increases by one per update of a source
-    robot_start: Array | None = None  # (7,) current tool pose, or None: keep the demonstrated start
+    robot_start: Array | None = None  # (7,) start; None: the resting arm's, else the demo's
     obstacles: tuple[ReferenceEntry, ...] = ()  # objects not in the demonstration; they only repel
 
     def __post_init__(self) -> None:
@@ -230,7 +230,11 @@ class EngineStatus:
 
 @dataclass(frozen=True, eq=False)
 class RobotState:
-    """What the robot driver measures, at its control rate."""
+    """What the robot driver measures, at its control rate.
+
+    ``moving`` (optional, added in version 1) is true while the arm executes a trajectory or is
+    guided: its tool pose is then a pose on the way, not a start for the engine.
+    """
 
     SCHEMA: ClassVar[str] = "pbd.robot_state/1"
 
@@ -238,6 +242,7 @@ class RobotState:
     tool_pose: Array  # (7,) tool centre point in the world (= base) frame
     source_time: float  # [s] Unix time of the measurement
     gripper: float | None = None  # [m] opening, None without a gripper
+    moving: bool = False  # executing or guided; False from senders that predate the field
 
     def __post_init__(self) -> None:
         _set(self, "joint_positions", f.array(self.joint_positions, "joint_positions", (None,)))
@@ -245,6 +250,7 @@ class RobotState:
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         if self.gripper is not None:
             _set(self, "gripper", f.real(self.gripper, "gripper", minimum=0.0))
+        _set(self, "moving", f.flag(self.moving, "moving"))
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,12 +36,16 @@ CUP_YAW = 30.0  # [deg]
 TRAY = (0.42, 0.22, 0.015)
 TRAY_YAW = 0.0
 START = (0.45, 0.0, 0.35)  # the simulated arm rests here (services/robot)
+# The tool's yaw relative to the object it holds [deg]: 180° puts the start at the simulated arm's
+# rest orientation (tool down, its x axis along −x of the base); a parallel gripper grasps the
+# same either way.
+TOOL_YAW = 180.0
 
 # The moved scene: the cup 15 cm away (9 cm in x, 12 cm in y) and turned 90°.
 MOVED_CUP = (CUP[0] + 0.09, CUP[1] + 0.12, CUP[2])
 MOVED_CUP_YAW = CUP_YAW + 90.0
 MOVED_START = (0.43, 0.03, 0.36)
-MOVED_START_YAW = 10.0
+MOVED_START_YAW = TOOL_YAW + 10.0
 
 
 def object_pose(xyz: tuple[float, float, float], yaw_deg: float) -> list[float]:
@@ -80,15 +84,15 @@ class Waypoint:
 # The task. The grasp is 1.5 cm above the cup's centre; the cup is set down when its bottom
 # (grasp − 6 cm) meets the top of the tray (3 cm).
 WAYPOINTS = (
-    Waypoint(START, 0.0, 0.0, 0.0, "start"),
-    Waypoint(_above(CUP, 0.12), CUP_YAW, 0.0, 1.2, "approach"),
-    Waypoint(_above(CUP, 0.015), CUP_YAW, 0.0, 0.7, "approach"),
-    Waypoint(_above(CUP, 0.015), CUP_YAW, 1.0, 0.4, "grasp"),
-    Waypoint(_above(CUP, 0.14), CUP_YAW, 1.0, 0.6, "carry"),
-    Waypoint(_above(TRAY, 0.16), TRAY_YAW, 1.0, 1.3, "carry"),
-    Waypoint(_above(TRAY, 0.075), TRAY_YAW, 1.0, 0.6, "place"),
-    Waypoint(_above(TRAY, 0.075), TRAY_YAW, 0.0, 0.4, "release"),
-    Waypoint(_above(TRAY, 0.18), TRAY_YAW, 0.0, 0.6, "retreat"),
+    Waypoint(START, TOOL_YAW, 0.0, 0.0, "start"),
+    Waypoint(_above(CUP, 0.12), TOOL_YAW + CUP_YAW, 0.0, 1.2, "approach"),
+    Waypoint(_above(CUP, 0.015), TOOL_YAW + CUP_YAW, 0.0, 0.7, "approach"),
+    Waypoint(_above(CUP, 0.015), TOOL_YAW + CUP_YAW, 1.0, 0.4, "grasp"),
+    Waypoint(_above(CUP, 0.14), TOOL_YAW + CUP_YAW, 1.0, 0.6, "carry"),
+    Waypoint(_above(TRAY, 0.16), TOOL_YAW + TRAY_YAW, 1.0, 1.3, "carry"),
+    Waypoint(_above(TRAY, 0.075), TOOL_YAW + TRAY_YAW, 1.0, 0.6, "place"),
+    Waypoint(_above(TRAY, 0.075), TOOL_YAW + TRAY_YAW, 0.0, 0.4, "release"),
+    Waypoint(_above(TRAY, 0.18), TOOL_YAW + TRAY_YAW, 0.0, 0.6, "retreat"),
 )
 
 

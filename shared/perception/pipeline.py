@@ -78,6 +78,7 @@ class MarkerObservation:
     ambiguous: bool
     chosen_by: ChosenBy
     area_px: float
+    corners: Array | None = None  # (4, 2) [px] the detected corners (TL, TR, BR, BL)
 
 
 @dataclass(frozen=True)
@@ -193,6 +194,7 @@ class PerceptionPipeline:
             chosen.ambiguous,
             chosen.chosen_by,
             _area(detection.corners),
+            np.asarray(detection.corners, dtype=np.float64).reshape(4, 2),
         )
 
     def process(self, frame: Frame) -> PerceptionResult:

@@ -101,7 +101,7 @@ EXAMPLES: list[Any] = [
     ),
     EngineStatus("adapting", 17, 0.5, False, T0, demo_name="pour", errors={"decode": 2}),
     EngineStatus("idle", 0, 0.0, False, T0),
-    RobotState(RNG.uniform(-2, 2, 7), random_poses(1)[0], T0, gripper=0.03),
+    RobotState(RNG.uniform(-2, 2, 7), random_poses(1)[0], T0, gripper=0.03, moving=True),
     RobotState(np.zeros(6), random_poses(1)[0], T0),
     RobotCommand("execute", 5, T0, demo_name="pour", scene_seq=12),
     RobotCommand("stop", 6, T0),

@@ -179,6 +179,7 @@ def test_plain_number_lists_are_accepted_for_arrays() -> None:
     body = {"joint_positions": [0.1, 0.2], "tool_pose": UNIT, "source_time": 1.0, "gripper": 0}
     state = decode(wire(body, RobotState.SCHEMA), RobotState)
     assert state.joint_positions.tolist() == [0.1, 0.2] and state.gripper == 0.0
+    assert state.moving is False  # a sender that predates the field: at rest
 
 
 def test_encode_refuses_what_decode_would_refuse() -> None:

@@ -28,7 +28,10 @@ def test_the_deployed_manifest_is_sound() -> None:
     assert "perception" in [p.name for p in manifest.started]
     assert "robot" in [p.name for p in manifest.started]
     engine = manifest.services[1]
-    assert engine.subscribes == {"scene/update": "pbd.scene_update/1"}
+    assert engine.subscribes == {
+        "scene/update": "pbd.scene_update/1",
+        "robot/state": "pbd.robot_state/1",
+    }
     assert manifest.setup[0][:2] == ("demo", "import")
 
 

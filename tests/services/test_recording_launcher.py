@@ -1,5 +1,6 @@
 """One run id per ``make up``, the same for every service; ``--viewer`` and ``--engine-mode``
-reach the engine; a launcher run leaves ``<recordings>/<run-id>/engine.rrd`` behind."""
+reach the engine; a launcher run leaves ``<recordings>/<run-id>/`` with the engine's, the
+robot's and perception's ``.rrd`` behind."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ import sys
 import threading
 from pathlib import Path
 
+import pytest
 import yaml
 from recording_readback import entity_paths, recording_ids, rows
 from service_procs import REPO, free_port, wait_until
@@ -25,11 +27,13 @@ from services.launcher.manifest import (
     problems,
 )
 from services.launcher.procs import Output
+from services.perception.__main__ import parse_args as perception_args
+from services.robot.__main__ import parse_args as robot_args
 from shared.cli.registry import load_commands
 from shared.recording import new_run_id, paths, recording_id
 from shared.recording.recorder import is_run_id, viewer_listening, viewer_url
 
-UP_TIMEOUT_S = 60.0  # [s] three interpreters and two setup commands on a loaded 2-core machine
+UP_TIMEOUT_S = 60.0  # [s] five interpreters and two setup commands on a loaded 2-core machine
 RUN_ID = "20261213T230000.000Z"
 
 
@@ -55,6 +59,14 @@ def test_every_service_gets_the_same_run_id_and_the_engine_records_it() -> None:
         "127.0.0.1:9876",
     )
     assert parsed.mode == "solve"  # the manifest's
+    for name, parse in (("robot", robot_args), ("perception", perception_args)):
+        proc = next(p for p in launcher.manifest.services if p.name == name)
+        got = parse(launcher.argv(proc)[3:])
+        assert (got.run_id, got.recordings, got.viewer) == (
+            RUN_ID,
+            Path("/tmp/r"),
+            "127.0.0.1:9876",
+        ), name
 
 
 def test_the_engine_mode_can_be_overridden_and_no_viewer_is_none() -> None:
@@ -86,15 +98,19 @@ def _pbd() -> frozenset[str]:
 
 
 def _small_manifest(path: Path) -> Path:
-    """The deployed hub, demostore and engine entries (so their real args are used) and setup,
-    without the services other engineers are still adding."""
+    """The deployed hub, demostore, engine, perception and robot entries (so their real args
+    are used) and setup, with a pbd tool reduced to the commands setup runs."""
     doc = yaml.safe_load(DEFAULT_MANIFEST.read_text())
-    doc["services"] = [s for s in doc["services"] if s["name"] in {"demostore", "engine"}]
+    recorded = {"demostore", "engine", "perception", "robot"}
+    doc["services"] = [s for s in doc["services"] if s["name"] in recorded]
     doc["tools"] = [
         {
             "name": "pbd",
             "commands": ["demo", "engine"],
-            "publishes": {"scene/update": "pbd.scene_update/1"},
+            "publishes": {
+                "scene/update": "pbd.scene_update/1",
+                "robot/command": "pbd.robot_command/1",
+            },
         }
     ]
     path.write_text(yaml.safe_dump(doc))
@@ -122,7 +138,7 @@ def _has_demonstration(path: Path) -> bool:
         return False
 
 
-def test_a_launcher_run_records_the_engine_under_its_run_id(tmp_path: Path) -> None:
+def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -> None:
     run_id = new_run_id()
     recordings = tmp_path / "recordings"
     port = free_port()
@@ -143,7 +159,11 @@ def test_a_launcher_run_records_the_engine_under_its_run_id(tmp_path: Path) -> N
     try:
         wait_until(lambda: "launcher  | up: " in "".join(lines), UP_TIMEOUT_S, "make up")
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(30.0) == 0, "".join(lines)
+        try:
+            status = proc.wait(30.0)
+        except subprocess.TimeoutExpired:  # say which service hangs, not only that one does
+            pytest.fail("no exit within 30 s of Ctrl-C; output:\n" + "".join(lines))
+        assert status == 0, "".join(lines)
     finally:
         if proc.poll() is None:  # a failed wait: leave nothing behind (the children follow)
             proc.send_signal(signal.SIGINT)
@@ -165,3 +185,12 @@ def test_a_launcher_run_records_the_engine_under_its_run_id(tmp_path: Path) -> N
     assert len(demo.values) == 1
     texts = [str(t) for t in rows(path, paths.ENGINE_EVENTS, "TextLog:text").values]
     assert any("demonstration 'pick_place'" in t for t in texts), texts
+    # One folder for the run: the robot and perception recorded into it, as the same recording.
+    folders = [p.name for p in recordings.iterdir() if p.is_dir()]
+    assert folders == [run_id], folders
+    files = {p.name for p in (recordings / run_id).iterdir()}
+    assert {"engine.rrd", "robot.rrd", "perception.rrd"} <= files, files
+    for service in ("robot", "perception"):
+        assert recording_ids(recordings / run_id / f"{service}.rrd") == {recording_id(run_id)}
+    assert paths.ROBOT_JOINTS in entity_paths(recordings / run_id / "robot.rrd")
+    assert paths.CAMERA_IMAGE in entity_paths(recordings / run_id / "perception.rrd")
