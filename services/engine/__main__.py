@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import zenoh
 
@@ -12,7 +11,7 @@ from shared.contract.lifecycle import add_client_arguments, configure_logging, s
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import FORCE_LAWS, EngineParams
-from shared.recording.recorder import is_run_id
+from shared.recording.options import add_recording_arguments, check_run_id
 
 from .config import EngineConfig
 from .core import MODES
@@ -44,29 +43,9 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
     )
     parser.add_argument("--law", choices=FORCE_LAWS, help="force law of the links")
     parser.add_argument("--max-steps", type=int, help="step budget per scene")
-    parser.add_argument(
-        "--run-id",
-        help="record into this run (recordings/<run-id>/engine.rrd; the launcher makes one per "
-        "make up); default: no recording",
-    )
-    parser.add_argument(
-        "--recordings",
-        type=Path,
-        default=defaults.recordings,
-        metavar="DIR",
-        help="root folder of the recordings (default: recordings)",
-    )
-    parser.add_argument(
-        "--viewer",
-        default="",
-        metavar="HOST:PORT",
-        help="also stream to a live Rerun viewer there, if one listens (empty: file only)",
-    )
+    add_recording_arguments(parser, "engine", defaults.recordings)
     args = parser.parse_args(argv)
-    # The recorder takes any folder name; the launcher's ids sort by time, which latest_run
-    # (make replay) relies on, so anything else is refused here rather than silently unfindable.
-    if args.run_id is not None and not is_run_id(args.run_id):
-        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
+    check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
     options = {"law": args.law, "max_steps": args.max_steps}
     try:

@@ -15,7 +15,8 @@ import zenoh
 
 from shared.cli.registry import load_commands
 from shared.recording import new_run_id
-from shared.recording.recorder import is_run_id, viewer_url
+from shared.recording.options import check_run_id
+from shared.recording.recorder import viewer_url
 
 from .launcher import LaunchConfig, run
 from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
@@ -59,8 +60,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
     )
     parser.add_argument("--down", action="store_true", help="stop the launcher running here")
     args = parser.parse_args(argv)
-    if args.run_id is not None and not is_run_id(args.run_id):
-        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
+    check_run_id(parser, args.run_id)
     if args.viewer is not None:
         try:
             viewer_url(args.viewer)

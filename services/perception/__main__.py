@@ -15,7 +15,7 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.perception.camera import read_calibration
 from shared.perception.errors import PerceptionError
@@ -23,7 +23,7 @@ from shared.perception.extrinsics import parse_extrinsics
 from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
 from shared.perception.sources import FrameSource
-from shared.recording.recorder import is_run_id
+from shared.recording.options import add_recording_arguments, check_run_id
 
 from .config import PerceptionConfig
 from .core import PerceptionCore
@@ -70,29 +70,10 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         default=math.degrees(d.deadband_rad),
         help="scene update threshold [deg]",
     )
-    parser.add_argument("--connect", action="append", default=[], metavar="ENDPOINT")
-    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
-    parser.add_argument("--connect-timeout", type=float, default=None, metavar="SECONDS")
-    parser.add_argument(
-        "--run-id", help="record into this run (recordings/<run-id>/perception.rrd); default: none"
-    )
-    parser.add_argument(
-        "--recordings",
-        type=Path,
-        default=d.recordings,
-        metavar="DIR",
-        help="root folder of the recordings (default: recordings)",
-    )
-    parser.add_argument(
-        "--viewer",
-        default="",
-        metavar="HOST:PORT",
-        help="also stream to a live Rerun viewer there, if one listens (empty: file only)",
-    )
-    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    add_client_arguments(parser, DEFAULT_PREFIX)
+    add_recording_arguments(parser, "perception", d.recordings)
     args = parser.parse_args(argv)
-    if args.run_id is not None and not is_run_id(args.run_id):  # latest_run only finds these
-        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
+    check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
     try:
         parse_source(args.source)

@@ -8,11 +8,11 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 from shared.contract.session import load_config, open_unless_stopped
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
-from shared.recording.recorder import is_run_id
+from shared.recording.options import add_recording_arguments, check_run_id
 from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
 
 from .config import RobotConfig
@@ -34,11 +34,7 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         description="Publish the robot's state, execute adapted trajectories, record teaching.",
     )
     parser.add_argument("--backend", choices=sorted(BACKENDS), default=d.backend)
-    parser.add_argument(
-        "--connect", action="append", default=[], metavar="ENDPOINT", help="hub (repeatable)"
-    )
-    parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
-    parser.add_argument("--connect-timeout", type=float, metavar="S", help="default: forever")
+    add_client_arguments(parser, DEFAULT_PREFIX)
     parser.add_argument("--rate-hz", type=float, default=d.rate_hz, help="state rate [Hz]")
     parser.add_argument(
         "--follow", action="store_true", help="execute every converged adapted trajectory"
@@ -58,26 +54,9 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         help=f"with --follow: stop when the engine is silent for S s "
         f"(default {d.follow_watchdog_s:g})",
     )
-    parser.add_argument(
-        "--run-id", help="record into this run (recordings/<run-id>/robot.rrd); default: none"
-    )
-    parser.add_argument(
-        "--recordings",
-        type=Path,
-        default=d.recordings,
-        metavar="DIR",
-        help="root folder of the recordings (default: recordings)",
-    )
-    parser.add_argument(
-        "--viewer",
-        default="",
-        metavar="HOST:PORT",
-        help="also stream to a live Rerun viewer there, if one listens (empty: file only)",
-    )
-    parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+    add_recording_arguments(parser, "robot", d.recordings)
     args = parser.parse_args(argv)
-    if args.run_id is not None and not is_run_id(args.run_id):  # latest_run only finds these
-        parser.error(f"--run-id {args.run_id!r}: expected an id like 20261213T222300.123Z")
+    check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
     try:
         return RobotConfig(
