@@ -8,7 +8,6 @@ slot keeps only the newest one, so whatever the worker picks up next is the curr
 
 from __future__ import annotations
 
-import logging
 import threading
 import time
 from typing import Generic, TypeVar
@@ -79,20 +78,3 @@ class RateLimiter:
     def mark(self, now: float | None = None) -> None:
         """Record that an event happened at ``now`` (monotonic time [s])."""
         self._last = time.monotonic() if now is None else now
-
-
-class Throttle:
-    """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
-    rate, and the same complaint 30 times a second would drown the log."""
-
-    def __init__(self, logger: logging.Logger, period_s: float = 5.0) -> None:
-        self.logger = logger
-        self.period_s = period_s
-        self._last: dict[str, float] = {}
-
-    def warn(self, kind: str, message: str) -> None:
-        """Log ``message`` unless a warning of ``kind`` went out less than ``period_s`` ago."""
-        now = time.monotonic()
-        if now - self._last.get(kind, -float("inf")) >= self.period_s:
-            self._last[kind] = now
-            self.logger.warning("%s", message)

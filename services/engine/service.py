@@ -31,6 +31,7 @@ import zenoh
 
 from shared.contract.codec import DecodeError, Message, decode, encode
 from shared.contract.demostore_api import DemoRef
+from shared.contract.lifecycle import Throttle
 from shared.contract.messages import DemonstrationMsg, ErrorReply
 from shared.contract.session import (
     RemoteError,
@@ -45,7 +46,7 @@ from shared.engine.errors import EngineError
 
 from .config import EngineConfig
 from .core import EngineCore, SceneOutcome
-from .latest import LatestSlot, RateLimiter, Throttle
+from .latest import LatestSlot, RateLimiter
 from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")

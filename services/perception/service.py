@@ -21,6 +21,7 @@ import time
 import zenoh
 
 from shared.contract.codec import DecodeError, decode, encode
+from shared.contract.lifecycle import Throttle
 from shared.contract.messages import AdaptedTrajectory, EngineStatus, ErrorReply, SceneUpdate
 from shared.contract.session import has_subscribers, load_config, open_unless_stopped, reply
 from shared.contract.topics import Topics
@@ -43,20 +44,6 @@ class EndOfStream(Exception):
     """The source has no more frames (a video or an image folder ended)."""
 
 
-class _Throttle:
-    """Log a warning of one kind at most once per ``period_s`` [s] (frames come at 15 Hz)."""
-
-    def __init__(self, period_s: float = 5.0) -> None:
-        self.period_s = period_s
-        self._last: dict[str, float] = {}
-
-    def warn(self, kind: str, message: str) -> None:
-        now = time.monotonic()
-        if now - self._last.get(kind, -float("inf")) >= self.period_s:
-            self._last[kind] = now
-            log.warning("%s", message)
-
-
 class PerceptionService:
     """Wires a :class:`PerceptionCore` and a frame source to a session."""
 
@@ -75,7 +62,7 @@ class PerceptionService:
         self.session, self.config, self.world = session, config, world
         self.topics = Topics(config.prefix)
         self._stop = threading.Event()
-        self._throttle = _Throttle()
+        self._throttle = Throttle(log)
         self._opened_at = time.time()  # [s] Unix time of stamp 0 of a file source
         self._poses_pub = session.declare_publisher(self.topics.reference_poses())
         self._scene_pub = session.declare_publisher(self.topics.scene_update())
