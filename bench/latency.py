@@ -83,6 +83,7 @@ class _Answers:
 
     def __init__(self) -> None:
         self.arrived: dict[int, float] = {}
+        self.in_engine: dict[int, float] = {}  # publish_time − source_time [s]
         self.cond = threading.Condition()
 
     def __call__(self, sample: zenoh.Sample) -> None:
@@ -91,6 +92,7 @@ class _Answers:
         if msg.converged:
             with self.cond:
                 self.arrived.setdefault(msg.scene_seq, now)
+                self.in_engine.setdefault(msg.scene_seq, msg.publish_time - msg.source_time)
                 self.cond.notify_all()
 
     def wait(self, seq: int, timeout_s: float) -> float | None:
@@ -131,8 +133,8 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
             t_start = time.perf_counter()
             for i in range(updates + 5):
                 base = scenes[i % 2]
-                msg = SceneUpdate(base.references, time.time(), seq, base.robot_start)
                 time.sleep(max(0.0, t_start + i / 30.0 - time.perf_counter()))
+                msg = SceneUpdate(base.references, time.time(), seq, base.robot_start)
                 sent_at[seq] = time.perf_counter()
                 pub.put(encode(msg))
                 seq += 1
@@ -143,6 +145,9 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
                 if k in answers.arrived
             ]
             unanswered = updates + 5 - len(latencies) - 5
+            engine_side = [
+                answers.in_engine[k] for k in sorted(sent_at)[5:] if k in answers.in_engine
+            ]
             engine = psutil.Process(procs["engine"].pid)
             rss, sent, t_start = [], 0, time.monotonic()
             while time.monotonic() - t_start < soak_s:
@@ -165,6 +170,7 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
             "p50_ms": float(np.percentile(lat, 50)),
             "p99_ms": float(np.percentile(lat, 99)),
             "max_ms": float(lat.max()),
+            "p50_in_engine_ms": float(np.percentile(np.array(engine_side) * 1e3, 50)),
             "soak_updates_30hz": sent,
             "soak_last_answered": last is not None,
             "rss_first_mib": rss[0] if rss else float("nan"),

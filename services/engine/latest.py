@@ -63,18 +63,37 @@ class LatestSlot(Generic[T]):
 
 
 class RateLimiter:
-    """At most ``max_hz`` events per second: an event is due once 1/max_hz [s] passed since the
-    last one. ``max_hz`` ≤ 0 switches the limit off (tests)."""
+    """At most ``max_hz`` events per second on average, with bursts of at most ``burst``: a token
+    bucket. ``max_hz`` ≤ 0 switches the limit off (tests).
 
-    def __init__(self, max_hz: float) -> None:
-        self.interval_s = 1.0 / max_hz if max_hz > 0 else 0.0
-        self._last = -float("inf")
+    A strict minimum interval of 1/max_hz would delay the answer to a scene stream arriving at
+    exactly ``max_hz`` (a 30 Hz camera) whenever one answer comes a little earlier than the last:
+    measured end to end at n = 1,000, p50 23 ms against 9.5 ms without a limit. The bucket lets
+    such jitter through and still holds the long-run rate (docs/performance.md).
+    """
+
+    def __init__(self, max_hz: float, burst: float = 2.0) -> None:
+        self.rate = max(max_hz, 0.0)  # [1/s]
+        self.burst = burst
+        self._tokens = burst
+        self._at = -float("inf")  # monotonic time [s] of the token count
+
+    def _refill(self, now: float) -> float:
+        if self._at == -float("inf"):
+            return self.burst
+        return min(self.burst, self._tokens + (now - self._at) * self.rate)
 
     def wait_s(self, now: float | None = None) -> float:
         """How long until the next event is allowed [s]; 0 when it is allowed now."""
+        if self.rate == 0.0:
+            return 0.0
         now = time.monotonic() if now is None else now
-        return max(0.0, self._last + self.interval_s - now)
+        return max(0.0, (1.0 - self._refill(now)) / self.rate)
 
     def mark(self, now: float | None = None) -> None:
         """Record that an event happened at ``now`` (monotonic time [s])."""
-        self._last = time.monotonic() if now is None else now
+        if self.rate == 0.0:
+            return
+        now = time.monotonic() if now is None else now
+        self._tokens = self._refill(now) - 1.0
+        self._at = now

@@ -155,12 +155,31 @@ def test_a_put_wakes_a_waiting_worker() -> None:
     assert woke.is_set() and not thread.is_alive()
 
 
-def test_the_rate_limiter_spaces_events() -> None:
-    limiter = RateLimiter(30.0)
+def test_the_rate_limiter_holds_the_rate_and_lets_jitter_through() -> None:
+    limiter = RateLimiter(30.0, burst=2.0)
+    # A burst of two, then one event per 1/30 s.
+    assert limiter.wait_s(100.0) == 0.0
+    limiter.mark(100.0)
     assert limiter.wait_s(100.0) == 0.0
     limiter.mark(100.0)
     assert limiter.wait_s(100.01) == pytest.approx(1 / 30 - 0.01)
-    assert limiter.wait_s(100.0 + 1 / 30) == 0.0
+    assert limiter.wait_s(100.0 + 1 / 30 + 1e-9) == 0.0
+    # As many events as allowed for 10 s: the long-run rate stays 30 Hz (+ the burst).
+    now, events = 200.0, 0
+    limiter = RateLimiter(30.0, burst=2.0)
+    while now < 210.0:
+        now += limiter.wait_s(now)
+        limiter.mark(now)
+        events += 1
+        now += 1e-4
+    assert 300 <= events <= 302
+    # A 30 Hz stream that comes 5 ms early now and then is never held back.
+    limiter = RateLimiter(30.0, burst=2.0)
+    t = 300.0
+    for k in range(60):
+        t = 300.0 + k / 30.0 - (0.005 if k % 7 == 3 else 0.0)
+        assert limiter.wait_s(t) == 0.0
+        limiter.mark(t)
     off = RateLimiter(0.0)
     off.mark(5.0)
     assert off.wait_s(5.0) == 0.0

@@ -72,13 +72,12 @@ def test_a_moved_cup_gives_a_converged_trajectory_on_it(stack: Stack, collector:
     final = collector.converged(10)
     assert target_error(DEMO, "cup", scene.references[0].pose, final.poses) <= 1e-3
     assert final.source_time == scene.source_time and final.demo_name == DEMO.name
-    # At most 30 Hz: no two publications much closer than 1/30 s (the slack is the time between
-    # the limiter's clock reading and the message's timestamp). A fast adaptation may publish
-    # only its converged answer; the limiter itself is tested in test_engine_core.py.
+    # At most 30 Hz on average (the limiter allows a burst of two; it is tested in
+    # test_engine_core.py). A fast adaptation may publish only its converged answer.
     times = [m.publish_time for _, m in collector.trajectories if m.scene_seq == 10]
     assert times
-    if len(times) >= 2:
-        assert min(np.diff(times)) >= 1 / 30 - 0.01
+    if len(times) >= 3:
+        assert (len(times) - 2) / (times[-1] - times[0]) <= 30.5
     # Late joiners get the same answer from the queryables.
     current = request(stack.session, TOPICS.adapted_trajectory(), None, AdaptedTrajectory, 5.0)
     assert current.converged and current.scene_seq == 10
