@@ -13,6 +13,7 @@ import pytest
 import rerun as rr
 from recording_readback import entity_paths, has_blueprint, recording_ids
 from rerun.sinks import is_recording_enabled
+from service_procs import wait_until
 
 from shared.recording import (
     EngineLogger,
@@ -112,15 +113,11 @@ def test_bad_names_are_refused(tmp_path: Path) -> None:
         open_recording("engine", "../elsewhere", tmp_path)
 
 
-def _wait_for_entity(path: Path, entity: str, deadline: float) -> bool:
-    while time.monotonic() < deadline:
-        try:
-            if path.exists() and entity in entity_paths(path):
-                return True
-        except (OSError, ValueError):  # the server is still writing the file
-            pass
-        time.sleep(0.05)
-    return False
+def _has_entity(path: Path, entity: str) -> bool:
+    try:
+        return path.exists() and entity in entity_paths(path)
+    except (OSError, ValueError):  # the server is still writing the file
+        return False
 
 
 def test_live_viewer_receives_the_recording(tmp_path: Path) -> None:
@@ -140,15 +137,13 @@ def test_live_viewer_receives_the_recording(tmp_path: Path) -> None:
         stderr=subprocess.DEVNULL,
     )
     try:
-        deadline = time.monotonic() + 10.0
-        while not viewer_listening(viewer_url(f"127.0.0.1:{port}"), 0.1):
-            assert time.monotonic() < deadline, "rerun server did not start"
-            time.sleep(0.05)
+        url = viewer_url(f"127.0.0.1:{port}")
+        wait_until(lambda: viewer_listening(url, 0.1), 10.0, "the rerun server", poll_s=0.05)
         t0 = time.monotonic()
         with open_recording("engine", new_run_id(), tmp_path, viewer=f"127.0.0.1:{port}") as rec:
             rec.log("engine/live", rr.Points3D([[1.0, 2.0, 3.0]]))
         assert time.monotonic() - t0 < 3.0
-        assert _wait_for_entity(received, "engine/live", time.monotonic() + 5.0)
+        wait_until(lambda: _has_entity(received, "engine/live"), 5.0, "the live entity", 0.05)
     finally:
         server.terminate()
         server.wait(timeout=5.0)

@@ -3,22 +3,14 @@
 from __future__ import annotations
 
 import threading
-import time
-from collections.abc import Callable
 
 import numpy as np
 from robot_testkit import smooth_joints
+from service_procs import wait_until
 
 from shared.robot import DriverConfig, DriverError, Motion, SimDriver, ToolTrajectory, load_arm
 
 ARM = load_arm()
-
-
-def _wait_for(condition: Callable[[], bool], timeout: float = 10.0) -> None:
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "condition not met before the deadline"
-        time.sleep(0.001)
 
 
 def test_stop_during_planning_wins_and_state_keeps_answering() -> None:
@@ -37,7 +29,7 @@ def test_stop_during_planning_wins_and_state_keeps_answering() -> None:
 
     worker = threading.Thread(target=command)
     worker.start()
-    _wait_for(lambda: driver.planning)
+    wait_until(lambda: driver.planning, 10.0, "the driver planning", poll_s=0.001)
     # While IK runs, state() is served (the lock is not held during the solve).
     state = driver.state()
     np.testing.assert_allclose(state.joint_positions, q[0])

@@ -79,4 +79,4 @@ def wait_until(
     while not condition():
         if time.monotonic() > deadline:
             pytest.fail(f"timed out after {timeout_s} s waiting for {what}")
-        time.sleep(poll_s)
+        time.sleep(poll_s)  # the poll interval of this deadline-bounded wait: the only one
