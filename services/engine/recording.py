@@ -7,8 +7,11 @@ calls (docs/recording.md):
 - on every applied scene: a ``scene <seq> applied`` event, stamped with the scene's source time;
 - ``simulate`` mode: every RK4 step, on the ``iteration`` timeline (``sim.total_steps``) and on
   ``source_time`` (the source time of the scene the step adapts to);
-- ``solve`` mode: one row per solve, the equilibrium, once the scene has converged; the
-  relaxation towards it is only recorded in ``simulate`` mode;
+- ``solve`` mode: the answer is the direct solve, published at once; the recording then replays
+  the paper's relaxation towards it, off the answer's path: a second simulation starts from the
+  state before the scene change and takes RK4 steps while the engine is idle, a row per step,
+  and the scene's last row is the solved equilibrium itself. A new scene cuts a relaxation short
+  (its equilibrium row is still logged);
 - ``converged`` (or ``step budget ran out``) once per scene.
 
 Cost. The RK4 step takes ~0.5 ms at n = 1,000 with the compiled kernel, so the logger's
@@ -38,7 +41,7 @@ from typing import ParamSpec
 
 from shared.contract.convert import reference_from_entry
 from shared.contract.messages import DemonstrationMsg, SceneUpdate
-from shared.engine.model import Reference
+from shared.engine.model import Reference, Scene
 from shared.engine.simulation import ParticleSimulation
 from shared.recording import EngineLogger, Recorder, open_recording
 
@@ -54,6 +57,19 @@ BATCH = 200
 HEAVY_PERIOD_S = 0.1
 #: Longest wall-clock time rows wait in a batch while the engine works [s].
 FLUSH_PERIOD_S = 0.1
+#: Most RK4 steps of a relaxation recorded in ``solve`` mode (then its equilibrium row ends it).
+RELAX_MAX_STEPS = 20_000
+
+
+class _Relaxation:
+    """A relaxation to record in ``solve`` mode: the particle state before the scene changed, the
+    simulation replaying it (made when the engine is first idle), and whether the solve is done."""
+
+    def __init__(self, sim: ParticleSimulation) -> None:
+        self.p = sim.state.p.copy()  # [m]
+        self.q = sim.state.q.copy()
+        self.shadow: ParticleSimulation | None = None
+        self.solved = False
 
 
 def _guarded(method: Callable[P, None]) -> Callable[P, None]:
@@ -93,6 +109,7 @@ class EngineRecording:
         self._heavy_due = True  # the next row logs the heavy parts (first row, after an event)
         self._heavy_at = -float("inf")  # time.monotonic() of the last heavy parts [s]
         self._flushed_at = time.monotonic()  # [s]
+        self._relaxation: _Relaxation | None = None  # solve mode: the relaxation to record
 
     @classmethod
     def open(
@@ -159,11 +176,15 @@ class EngineRecording:
         assert self.logger is not None
         if scene is None or sim is None:
             return
+        if self._relaxation is not None and self._relaxation.solved:
+            # Cut short by this scene: the state is still the previous scene's equilibrium.
+            self._row(sim, heavy=True)
         self._scene = scene
         self._obstacles = tuple(reference_from_entry(o) for o in scene.obstacles)
         self._finished = False
         self.logger.log_event(f"scene {scene.seq} applied", self._peek(sim), scene.source_time)
         self._heavy_due = True
+        self._relaxation = None if self.per_step else _Relaxation(sim)
 
     @_guarded
     def stepped(self, sim: ParticleSimulation, last: bool = False) -> None:
@@ -185,7 +206,10 @@ class EngineRecording:
             return
         self._finished = True
         if not self.per_step:
-            self._row(sim, heavy=True)
+            if self._relaxation is not None:
+                self._relaxation.solved = True  # rows follow while the engine is idle
+            else:
+                self._row(sim, heavy=True)
         seq = None if self._scene is None else self._scene.seq
         if converged:
             text = f"scene {seq} converged after {sim.steps_since_change} steps"
@@ -193,6 +217,46 @@ class EngineRecording:
         else:
             text = f"scene {seq}: step budget ran out after {sim.steps_since_change} steps"
             self.logger.log_event(text, self._last, time.time(), level="WARN")
+
+    @property
+    def relaxing(self) -> bool:
+        """Whether a solved scene's relaxation is still to be recorded (``solve`` mode)."""
+        return self.logger is not None and self._relaxation is not None and self._relaxation.solved
+
+    @_guarded
+    def relax(self, sim: ParticleSimulation, budget_s: float) -> None:
+        """Record about ``budget_s`` [s] of the relaxation towards ``sim``'s solved equilibrium;
+        once it has converged (or taken :data:`RELAX_MAX_STEPS`), log the equilibrium itself."""
+        relaxation = self._relaxation
+        if relaxation is None or not relaxation.solved:
+            return
+        shadow = relaxation.shadow
+        if shadow is None:
+            shadow = relaxation.shadow = self._shadow(sim, relaxation)
+        deadline = time.perf_counter() + budget_s
+        while not shadow.converged and shadow.steps_since_change < RELAX_MAX_STEPS:
+            shadow.step()
+            self._row(shadow, heavy=False)
+            if time.perf_counter() > deadline:
+                return
+        assert self.logger is not None
+        self._row(sim, heavy=True)  # the scene ends on the exact answer that was published
+        seq = None if self._scene is None else self._scene.seq
+        text = f"scene {seq}: relaxation recorded, {shadow.steps_since_change} RK4 steps"
+        self.logger.log_event(text, self._last, time.time())
+        log.info("%s", text)
+        self._relaxation = None
+        self._flush()
+
+    def _shadow(self, sim: ParticleSimulation, relaxation: _Relaxation) -> ParticleSimulation:
+        """A simulation of ``sim``'s scene at the state before the change (the paper's online
+        relaxation), for the recording only."""
+        start = sim.links.start_slot
+        robot_start = None if start is None else sim.slot_poses[start]
+        shadow = ParticleSimulation(sim.demonstration, sim.params)
+        shadow.set_scene(Scene.of(sim.references, robot_start, self._obstacles))
+        shadow.set_rest_state(relaxation.p, relaxation.q)
+        return shadow
 
     @_guarded
     def flush(self) -> None:

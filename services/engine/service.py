@@ -190,6 +190,12 @@ class EngineService:
             elif now - last_status >= self.config.heartbeat_s:
                 self._publish(status_only=True)
                 last_status = now
+            if not busy and self.recording.relaxing:
+                with self.lock:  # idle: record the relaxation of the solved scene, a chunk a time
+                    sim = self.core.simulation
+                    if sim is not None:
+                        self.recording.relax(sim, self.config.chunk_s)
+                continue
             if not busy:
                 pending = revision != published
                 next_status = last_status + self.config.heartbeat_s - now

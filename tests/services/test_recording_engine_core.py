@@ -6,6 +6,7 @@ can be off. What recording costs the loop is measured by ``make bench`` (section
 
 from __future__ import annotations
 
+import itertools
 import logging
 import time
 from pathlib import Path
@@ -53,6 +54,17 @@ def _serve(core: EngineCore, rec: EngineRecording, scene: bytes) -> None:
     pytest.fail("the core did not come to rest")
 
 
+def _relax(core: EngineCore, rec: EngineRecording) -> None:
+    """Record the relaxation in idle chunks, as the service does in ``solve`` mode."""
+    sim = core.simulation
+    assert sim is not None
+    for _ in range(STEP_BUDGET):
+        if not rec.relaxing:
+            return
+        rec.relax(sim, 0.02)
+    pytest.fail("the relaxation was not recorded to its end")
+
+
 def _start(mode: Mode, root: Path, run_id: str, n: int = 150) -> tuple[EngineCore, EngineRecording]:
     demo, _ = _example(n)
     core = EngineCore(mode=mode)
@@ -63,26 +75,38 @@ def _start(mode: Mode, root: Path, run_id: str, n: int = 150) -> tuple[EngineCor
     return core, rec
 
 
-def test_solve_mode_records_one_row_per_solve(tmp_path: Path) -> None:
+def test_solve_mode_records_the_relaxation_and_ends_each_scene_on_the_solve(
+    tmp_path: Path,
+) -> None:
     run_id = new_run_id()
     core, rec = _start("solve", tmp_path, run_id)
-    finals = []
+    finals, starts = [], []
     for scene in _example()[1]:
+        sim = core.simulation
+        assert sim is not None
+        starts.append(sim.state.p.copy())  # where the relaxation of this scene begins
         _serve(core, rec, scene)
         traj = core.trajectory(time.time())
-        assert traj is not None and traj.converged
+        assert traj is not None and traj.converged  # published before anything is recorded
         finals.append(traj.poses[:, :3])
+        _relax(core, rec)
     rec.close()
 
     path = tmp_path / run_id / "engine.rrd"
     adapted = rows(path, paths.ENGINE_ADAPTED, "LineStrips3D:strips")
-    assert len(adapted.values) == 2, adapted.iterations  # the two equilibria, no relaxation
-    first, second = adapted.iterations
-    assert first is not None and second is not None and second > first
-    for value, final in zip(adapted.values, finals, strict=True):
-        np.testing.assert_allclose(strip_points(value), final, atol=F32_TOL)
-    texts = rows(path, paths.ENGINE_EVENTS, "TextLog:text").values
-    assert sum("converged" in str(t) for t in texts) == 2, texts
+    iterations = adapted.iterations
+    assert all(b is not None and a is not None and b > a for a, b in itertools.pairwise(iterations))
+    points = [strip_points(v) for v in adapted.values]
+    # Each scene: RK4 rows that leave the previous state and approach the answer, then the answer.
+    ends = [i for i, p in enumerate(points) if any(np.allclose(p, f, atol=F32_TOL) for f in finals)]
+    assert len(points) > 20 and len(ends) >= 2
+    np.testing.assert_allclose(points[-1], finals[-1], atol=F32_TOL)
+    first_step = points[0]
+    assert np.max(np.linalg.norm(first_step - starts[0], axis=1)) < 0.03  # one step from the start
+    assert np.max(np.linalg.norm(first_step - finals[0], axis=1)) > 0.05  # far from the answer
+    texts = [str(t) for t in rows(path, paths.ENGINE_EVENTS, "TextLog:text").values]
+    assert sum("converged" in t for t in texts) == 2, texts
+    assert sum("relaxation recorded" in t for t in texts) == 2, texts
 
 
 def test_a_failing_recording_is_switched_off_and_the_engine_goes_on(

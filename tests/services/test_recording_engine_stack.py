@@ -16,6 +16,7 @@ from engine_stack import (
     store_and_load,
 )
 from recording_readback import entity_paths, recording_ids, rows, strip_points
+from service_procs import wait_until
 
 from shared.contract.messages import AdaptedTrajectory
 from shared.engine.model import Demonstration
@@ -25,10 +26,13 @@ F32_TOL = 1e-6  # [m] float32 keeps ~7 significant digits of coordinates below 1
 CONVERGE_TIMEOUT_S = 25.0  # [s] the RK4 relaxation of the example on a loaded 2-core machine
 
 
-def _record_one_scene_move(tmp_path: Path, run_id: str) -> tuple[Demonstration, AdaptedTrajectory]:
-    """Load the example, move the cup once, wait for convergence, Ctrl-C the engine."""
+def _record_one_scene_move(
+    tmp_path: Path, run_id: str, mode: str = "simulate", wait_for: str | None = None
+) -> tuple[Demonstration, AdaptedTrajectory]:
+    """Load the example, move the cup once, wait for convergence (and for ``wait_for`` in the
+    engine's log), Ctrl-C the engine."""
     recordings = tmp_path / "recordings"
-    args = ["--mode", "simulate", "--run-id", run_id, "--recordings", str(recordings)]
+    args = ["--mode", mode, "--run-id", run_id, "--recordings", str(recordings)]
     demo = example()
     with running_stack(tmp_path, args) as stack:
         store_and_load(stack.session, demo)
@@ -36,6 +40,9 @@ def _record_one_scene_move(tmp_path: Path, run_id: str) -> tuple[Demonstration, 
         publish_scene(stack.session, moved_scene(demo, "cup", (0.59, -0.03, 0.045), 120.0, 1))
         final = collector.converged(1, CONVERGE_TIMEOUT_S)
         collector.close()
+        if wait_for is not None:
+            engine = stack.services["engine"]
+            wait_until(lambda: wait_for in engine.log_text(), CONVERGE_TIMEOUT_S, wait_for)
         # Ctrl-C: the engine must send its pending rows and close the file on the way out.
         stack.services["engine"].stop(signal.SIGINT, timeout_s=10.0)
         assert stack.services["engine"].proc.returncode == 0, stack.logs()
@@ -76,3 +83,16 @@ def test_a_simulated_adaptation_is_recorded_iteration_by_iteration(tmp_path: Pat
     assert f"scene 1 converged after {final.iteration} steps" in texts, texts
     # The events sit on the iteration timeline where they happened.
     assert events.iterations[-1] == final.iteration
+
+
+def test_a_solved_scene_is_answered_at_once_and_its_relaxation_recorded(tmp_path: Path) -> None:
+    run_id = new_run_id()
+    _, final = _record_one_scene_move(tmp_path, run_id, "solve", "relaxation recorded")
+    path = tmp_path / "recordings" / run_id / "engine.rrd"
+    adapted = rows(path, paths.ENGINE_ADAPTED, "LineStrips3D:strips")
+    assert len(adapted.values) > 10  # RK4 rows, not a single jump
+    np.testing.assert_allclose(strip_points(adapted.values[-1]), final.poses[:, :3], atol=F32_TOL)
+    first = strip_points(adapted.values[0])
+    assert np.max(np.abs(first - final.poses[:, :3])) > 0.01
+    texts = [str(t) for t in rows(path, paths.ENGINE_EVENTS, "TextLog:text").values]
+    assert any("relaxation recorded" in t for t in texts), texts
