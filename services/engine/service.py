@@ -54,6 +54,9 @@ log = logging.getLogger("services.engine")
 #: [s] An idle worker looks at the robot's newest state this often: soon enough to re-adapt
 #: when the arm comes to rest; waking at the robot's 100 Hz would cost ~5 % of a core for nothing.
 ROBOT_POLL_S = 0.1
+#: Longest stretch of relaxation recording between two looks for a new scene [s]: what it may
+#: add to the answer to a scene that arrives meanwhile (solve mode, recording on).
+RELAX_CHUNK_S = 0.005
 
 
 def _error(code: str, message: str) -> bytes:
@@ -194,7 +197,7 @@ class EngineService:
                 with self.lock:  # idle: record the relaxation of the solved scene, a chunk a time
                     sim = self.core.simulation
                     if sim is not None:
-                        self.recording.relax(sim, self.config.chunk_s)
+                        self.recording.relax(sim, RELAX_CHUNK_S)
                 continue
             if not busy:
                 pending = revision != published
