@@ -92,8 +92,9 @@ def build_links(demo: Demonstration, d_max: float | None, start_link: bool) -> L
     """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`)."""
     d = default_d_max(demo) if d_max is None else float(d_max)
     if not d > 0.0:
+        why = "its references all have radius 0" if demo.references else "it has no references"
         raise InvalidParameters(
-            "d_max is 0: give the references a bounding radius > 0 or set d_max explicitly"
+            f"d_max: the default 2·s_max is 0 because {why}; set d_max explicitly (--dmax)"
         )
     poses = demo.poses
     slot_ids = [r.id for r in demo.references]

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import fast
-from .errors import UnknownReference
+from .errors import InvalidParameters, UnknownReference
 from .integrator import State, rk4_step
 from .links import Links, build_links
 from .model import AdaptationResult, AdaptationStats, Demonstration, Reference, Scene
@@ -53,6 +53,11 @@ class ParticleSimulation:
             else None
         )
         self.spectrum: Spectrum = spectrum(self.demonstration.n, self.links, self.params)
+        if self.spectrum.pos_min == 0.0:
+            raise InvalidParameters(
+                "nothing holds the trajectory: no sample lies within d_max of a reference and the "
+                "robot start is not linked (start_link); raise d_max or link the start"
+            )
         self.damping = (
             auto_damping(self.spectrum) if self.params.damping is None else self.params.damping
         )
@@ -115,7 +120,9 @@ class ParticleSimulation:
             radii=np.array([r.radius for r in refs], dtype=np.float64),
             candidate=candidate,
         )
-        acting = self._obstacles.radii[candidate.any(axis=0)]
+        # Only obstacles with a size stiffen the system (k_c/R²); a radius-0 reference never acts.
+        radii = self._obstacles.radii
+        acting = radii[candidate.any(axis=0) & (radii > 0.0)]
         min_radius = float(acting.min()) if acting.size else None
         self.dt = (
             auto_dt(self.spectrum, self.params.k_collision, min_radius)

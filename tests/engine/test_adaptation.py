@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from shared.engine import (
     EngineParams,
+    InvalidParameters,
     ParticleSimulation,
     Reference,
     Scene,
@@ -189,3 +190,31 @@ def test_a_missing_scene_reference_keeps_its_demonstrated_pose(demo: Demonstrati
     assert sim.run()
     full = adapt(demo, scene).demonstration.poses
     np.testing.assert_allclose(sim.poses(), full, atol=1e-9)
+
+
+def test_a_radius_zero_marker_does_not_loosen_the_step_an_obstacle_needs(
+    demo: Demonstration,
+) -> None:
+    on_path = demo.poses[demo.n // 5, :3]
+    obstacle = Reference("obstacle", np.concatenate((on_path, [0, 0, 0, 1])), 0.01)
+    marker = Reference("marker", np.array([2.0, 2.0, 0.0, 0, 0, 0, 1]), 0.0)
+    tagged = Demonstration(
+        demo.name, demo.times, demo.poses, (*demo.references, marker), demo.gripper
+    )
+    dts = []
+    for d in (demo, tagged):
+        sim = ParticleSimulation(d)
+        sim.set_scene(Scene.of(d.references, d.poses[0], [obstacle]))
+        dts.append(sim.dt)
+    assert dts[1] == pytest.approx(dts[0])
+
+
+def test_a_trajectory_nothing_holds_is_refused(demo: Demonstration) -> None:
+    far = Demonstration(
+        demo.name,
+        demo.times,
+        demo.poses,
+        (Reference("far", np.array([5.0, 5.0, 5.0, 0, 0, 0, 1]), 0.04),),
+    )
+    with pytest.raises(InvalidParameters, match="nothing holds the trajectory"):
+        ParticleSimulation(far, EngineParams(start_link=False))

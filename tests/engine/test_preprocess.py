@@ -40,3 +40,11 @@ def test_a_gripper_change_at_rest_is_kept() -> None:
     assert kept.gripper is not None
     assert kept.gripper.tolist() == [0.0, 1.0, 1.0]
     assert kept.times.tolist() == [0.0, 2.0, 3.0]
+
+
+def test_slow_motion_is_measured_from_the_last_kept_sample() -> None:
+    # 0.4 mm steps with a 1 mm filter: every third sample is kept, not none of them.
+    rows = [[0.0004 * i, 0, 0, *UP] for i in range(30)]
+    kept = duplicate_free_indices(_demo(rows), 1e-3).tolist()
+    assert kept[:4] == [0, 3, 6, 9]
+    assert len(kept) == 10
