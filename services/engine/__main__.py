@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import argparse
 
-import zenoh
-
-from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
+from shared.contract.lifecycle import add_client_arguments, configure_logging
+from shared.contract.session import serve
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import FORCE_LAWS, EngineParams
@@ -67,19 +66,7 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the engine until SIGINT or SIGTERM; returns the exit status."""
-    config = parse_args(argv)
-    zenoh.init_log_from_env_or("error")
-    stop = stop_on_signals(log)
-    log.info("starting engine: %s", config)
-    try:
-        run(config, stop)
-    except InvalidParameters as exc:  # e.g. --mode solve with the paper's law
-        log.error("engine failed: %s", exc)
-        return 2
-    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout: one line, no traceback
-        log.error("engine failed: %s", str(exc).split(" at /")[0])
-        return 1
-    return 0
+    return serve("engine", parse_args(argv), run, log, (InvalidParameters,))
 
 
 if __name__ == "__main__":

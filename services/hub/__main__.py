@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-import zenoh
-
-from shared.contract.lifecycle import configure_logging, stop_on_signals
+from shared.contract.lifecycle import configure_logging
+from shared.contract.session import serve
 from shared.contract.topics import DEFAULT_PREFIX
 
 from .hub import HubConfig, log, run
@@ -37,16 +36,7 @@ def parse_args(argv: list[str] | None = None) -> HubConfig:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the hub until SIGINT or SIGTERM; returns the exit status."""
-    config = parse_args(argv)
-    zenoh.init_log_from_env_or("error")
-    stop = stop_on_signals(log)
-    log.info("starting hub: %s", config)
-    try:
-        run(config, stop)
-    except zenoh.ZError as exc:  # e.g. the port is taken: say so in one line, no traceback
-        log.error("hub failed: %s", str(exc).split(" at /")[0])
-        return 1
-    return 0
+    return serve("hub", parse_args(argv), run, log)
 
 
 if __name__ == "__main__":

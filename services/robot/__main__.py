@@ -6,10 +6,8 @@ import argparse
 import threading
 from pathlib import Path
 
-import zenoh
-
-from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
-from shared.contract.session import load_config, open_unless_stopped
+from shared.contract.lifecycle import add_client_arguments, configure_logging
+from shared.contract.session import load_config, open_unless_stopped, serve
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
@@ -111,17 +109,8 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the robot service until SIGINT or SIGTERM; returns the exit status."""
-    config = parse_args(argv)
-    zenoh.init_log_from_env_or("error")
-    stop = stop_on_signals(log)
-    log.info("starting robot: %s", config)
-    try:
-        run(config, stop)
-    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout: one line
-        log.error("robot failed: %s", str(exc).split(" at /")[0])
-        return 1
-    return 0
+    """Run the robot until SIGINT or SIGTERM; returns the exit status."""
+    return serve("robot", parse_args(argv), run, log)
 
 
 if __name__ == "__main__":

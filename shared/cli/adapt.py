@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from pathlib import Path
 
 from shared.engine.adapt import Method, adapt
@@ -28,9 +27,8 @@ from shared.formats import (
     read_demonstration,
     read_scene,
 )
-from shared.formats.json_io import write_text
 
-from .console import UsageError, warn
+from .console import UsageError, emit, warn
 from .registry import Command
 
 _DEFAULTS = EngineParams()
@@ -201,11 +199,7 @@ def run(args: argparse.Namespace) -> int:
             f"residual {stats.residual:.3g}); the result is written anyway, try --max-steps"
         )
     text = dumps_result(result)
-    if to_stdout:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        write_text(args.output, text)
+    emit(text, args.output)
     return 0
 
 

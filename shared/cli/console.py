@@ -1,8 +1,10 @@
-"""What ``pbd`` says besides its output: one-line warnings and errors on stderr."""
+"""What ``pbd`` prints: its output (stdout or a file) and one-line warnings and errors on stderr."""
 
 from __future__ import annotations
 
 import sys
+
+from shared.formats.json_io import write_text
 
 
 class UsageError(Exception):
@@ -17,3 +19,12 @@ def warn(message: str) -> None:
 def error(message: str) -> None:
     """Print ``pbd: error: <message>`` as one line on stderr."""
     print(f"pbd: error: {' '.join(message.split())}", file=sys.stderr)
+
+
+def emit(text: str, output: str | None) -> None:
+    """Write a command's result to the file ``output``, or to stdout when it is None or ``-``."""
+    if output is None or output == "-":
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    else:
+        write_text(output, text)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 
 import zenoh
@@ -20,9 +19,9 @@ from shared.contract.messages import DemonstrationMsg
 from shared.contract.session import RemoteError, request
 from shared.contract.topics import Topics
 from shared.formats import dumps_demonstration, read_demonstration
-from shared.formats.json_io import write_text
 
 from . import hub
+from .console import emit
 from .registry import Command
 
 
@@ -106,11 +105,7 @@ def _import(session: zenoh.Session, topics: Topics, args: argparse.Namespace) ->
 
 def _export(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> None:
     text = dumps_demonstration(demonstration_from_msg(_get(session, topics, args)))
-    if args.output is None or args.output == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        write_text(args.output, text)
+    emit(text, args.output)
 
 
 _ACTIONS = {"list": _list, "show": _show, "import": _import, "export": _export}

@@ -11,10 +11,8 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from shared.formats import dumps_scene
-from shared.formats.json_io import write_text
 from shared.perception.camera import read_calibration
 from shared.perception.extrinsics import parse_extrinsics
 from shared.perception.markermap import read_reference_map
@@ -22,7 +20,7 @@ from shared.perception.pipeline import PerceptionPipeline, PerceptionResult, Pip
 from shared.perception.records import result_to_json, result_to_scene
 from shared.perception.sources import ImageFolder, guess_kind, open_source
 
-from .console import UsageError, warn
+from .console import UsageError, emit, warn
 from .registry import Command
 
 
@@ -102,11 +100,7 @@ def run(args: argparse.Namespace) -> int:
         text = "\n".join(lines) + "\n"
     else:
         text = json.dumps(result_to_json(last), indent=2) + "\n"
-    if args.output is None or args.output == "-":
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    else:
-        write_text(args.output, text)
+    emit(text, args.output)
     return 0
 
 

@@ -17,14 +17,17 @@ import json
 import logging
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, TypeVar, cast
 
 import zenoh
 
 from .codec import DecodeError, M, Message, decode, encode
+from .lifecycle import stop_on_signals
 from .messages import ErrorReply
+
+C = TypeVar("C")
 
 #: Where the profiles live (the repository's deploy/zenoh).
 DEPLOY_ZENOH = Path(__file__).resolve().parents[2] / "deploy" / "zenoh"
@@ -203,3 +206,29 @@ def reply(query: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
                 query.reply_err(payload)
     except Exception as exc:
         _log.warning("could not reply on %s: %s", key, exc)
+
+
+def serve(
+    name: str,
+    config: C,
+    run: Callable[[C, threading.Event], None],
+    logger: logging.Logger,
+    refused: tuple[type[Exception], ...] = (),
+) -> int:
+    """Run a service's ``run(config, stop)`` until SIGINT or SIGTERM; the exit status.
+
+    Configuration errors (``refused``) exit 2 and Zenoh failures (a taken port, no hub within
+    ``--connect-timeout``) exit 1, each as one log line without a traceback.
+    """
+    zenoh.init_log_from_env_or("error")
+    stop = stop_on_signals(logger)
+    logger.info("starting %s: %s", name, config)
+    try:
+        run(config, stop)
+    except refused as exc:
+        logger.error("%s failed: %s", name, exc)
+        return 2
+    except zenoh.ZError as exc:
+        logger.error("%s failed: %s", name, str(exc).split(" at /")[0])
+        return 1
+    return 0
