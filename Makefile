@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test unit lint types bench lock clean up down logs replay
+.PHONY: help venv test unit lint types bench eval lock clean up down logs replay
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -51,6 +51,26 @@ logs: ## Follow the log of the running (or last) `make up` (recordings/up.log)
 
 bench: $(STAMP) ## Benchmarks: prints a table and writes recordings/bench/*.json
 	$(BIN)/python -m bench
+
+# The runs behind docs/evaluation.md (A-K there), into recordings/eval/<run>/.
+EVAL := recordings/eval
+PBD := $(BIN)/pbd
+eval: $(STAMP) ## Every run of docs/evaluation.md into recordings/eval/ (RAIL=DIR adds the RAIL runs; ~30 min)
+	$(PBD) eval synthetic --per-series 20 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/A-synthetic-full
+	$(PBD) eval synthetic --per-series 5 --seed 0 --methods dmp -o $(EVAL)/B-synthetic-dmp5
+	$(PBD) eval synthetic --per-series 5 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/C-synthetic-5
+	$(PBD) eval synthetic --per-series 2 --seed 0 --methods particles --engine-method simulate -o $(EVAL)/D-synthetic-simulate2
+	$(PBD) eval experiment2 --record -o $(EVAL)/I-experiment2
+ifdef RAIL
+	$(PBD) eval rail --data $(RAIL) --task REACHING --within-user -o $(EVAL)/E-rail-reaching
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user -o $(EVAL)/F-rail-pushing
+	$(PBD) eval rail --data $(RAIL) --task REACHING --within-user --across-groups -o $(EVAL)/G-target-reaching
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user --across-groups -o $(EVAL)/H-target-pushing
+	$(PBD) eval rail --data $(RAIL) --task REACHING --methods particles identity rigid laplacian -o $(EVAL)/J-rail-reaching-all-users
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --methods particles identity rigid laplacian -o $(EVAL)/K-rail-pushing-all-users
+else
+	@echo "RAIL runs skipped: make eval RAIL=path/to/rail (the folder holding REACHING/ and PUSHING/)"
+endif
 
 lock: ## Re-resolve requirements.lock from pyproject.toml (needs the package index)
 	rm -rf /tmp/pbd-lock && $(PYTHON) -m venv /tmp/pbd-lock

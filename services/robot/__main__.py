@@ -38,6 +38,12 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         "--follow", action="store_true", help="execute every converged adapted trajectory"
     )
     parser.add_argument(
+        "--no-retime",
+        action="store_true",
+        help="refuse trajectories too fast for the joints' speed limits instead of slowing "
+        "down their fastest segments",
+    )
+    parser.add_argument(
         "--watchdog",
         type=float,
         default=d.watchdog_s,
@@ -64,6 +70,7 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
             backend=args.backend,
             rate_hz=args.rate_hz,
             follow=args.follow,
+            retime=not args.no_retime,
             watchdog_s=args.watchdog,
             follow_watchdog_s=args.follow_watchdog,
             run_id=args.run_id,
@@ -82,6 +89,7 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         clock=monotonic_clock,
         q_initial=ready_joints(arm),
         watchdog_timeout=DRIVER_WATCHDOG_S,
+        retime=config.retime,
     )
     driver = make_driver(config.backend, driver_config)
     zconf = load_config(

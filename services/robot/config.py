@@ -19,6 +19,8 @@ class RobotConfig:
         backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``).
         rate_hz: RobotState publication (and driver polling) rate [Hz].
         follow: execute every converged adapted trajectory without a command.
+        retime: slow down the segments that would exceed a joint's velocity limit at the
+            demonstrated timing; False refuses such trajectories instead.
         watchdog_s: longest gap between two ``execute`` commands for the running trajectory
             before the arm stops [s] (the commanding side renews its command).
         follow_watchdog_s: with ``follow``, longest gap between two engine messages (status
@@ -37,6 +39,7 @@ class RobotConfig:
     backend: str = "sim"
     rate_hz: float = 100.0
     follow: bool = False
+    retime: bool = True
     watchdog_s: float = 0.5
     follow_watchdog_s: float = 3.0
     status_period_s: float = 1.0

@@ -203,7 +203,7 @@ class RobotService:
                 trajectory = guided(self.driver.arm, trajectory, now.joint_positions, now.tool_pose)
             if not job.retarget:
                 self.driver.stop()  # a new motion starts at its beginning, not at our progress
-            self.driver.execute(trajectory)
+            report = self.driver.execute(trajectory)
         except (InfeasibleTrajectory, InvalidTrajectory) as exc:
             self._refuse("infeasible", f"{what}: not executed: {exc}")
             self._finish(job, False, _error("bad_request", f"{what}: not executed: {exc}"))
@@ -212,13 +212,16 @@ class RobotService:
             self._refuse("superseded", f"{what}: {exc}")
             self._finish(job, False, _error("busy", f"{what}: {exc}"))
             return
+        retimed = report.retiming
+        duration = trajectory.duration if retimed is None else retimed.duration
         with self.lock:
-            self.core.started(job, trajectory.duration, time.monotonic())
+            self.core.started(job, duration, time.monotonic())
         log.info(
-            "%s: %s (%.2f s)",
+            "%s: %s (%.2f s)%s",
             what,
             "retargeted" if job.retarget else "started",
-            trajectory.duration,
+            duration,
+            "" if retimed is None else f"; {retimed.summary()}",
         )
         self._finish(job, True, encode(self.status()))
 

@@ -94,6 +94,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help="link range d_max [m] (default: 2·s_max, twice the largest bounding-sphere diameter)",
     )
     parser.add_argument(
+        "--dstart",
+        type=_positive_float,
+        metavar="M",
+        help="range [m] of the robot start's link to the first samples "
+        f"(default: {_DEFAULTS.d_start})",
+    )
+    parser.add_argument(
         "--law",
         choices=FORCE_LAWS,
         help=f"force and torque law of the links (default: {_DEFAULTS.law})",
@@ -120,7 +127,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _params(args: argparse.Namespace) -> EngineParams:
-    options = {"d_max": args.dmax, "law": args.law, "max_steps": args.max_steps, "eps": args.eps}
+    options = {
+        "d_max": args.dmax,
+        "d_start": args.dstart,
+        "law": args.law,
+        "max_steps": args.max_steps,
+        "eps": args.eps,
+    }
     try:
         return EngineParams(**{k: v for k, v in options.items() if v is not None})
     except InvalidParameters as exc:

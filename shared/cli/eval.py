@@ -76,6 +76,12 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
         "--dmax", type=_positive_float, metavar="M", help="link range d_max [m] (engine, laplacian)"
     )
     parser.add_argument(
+        "--dstart",
+        type=_positive_float,
+        metavar="M",
+        help="range [m] of the engine's link from the robot start to the first samples",
+    )
+    parser.add_argument(
         "--max-steps",
         type=_positive_int,
         metavar="N",
@@ -204,7 +210,7 @@ def _rail_items(args: argparse.Namespace) -> list[Item]:
 def _methods(args: argparse.Namespace) -> list[Method]:
     engine_method = args.engine_method
     try:
-        options = {"d_max": args.dmax, "max_steps": args.max_steps}
+        options = {"d_max": args.dmax, "d_start": args.dstart, "max_steps": args.max_steps}
         params = EngineParams(**{k: v for k, v in options.items() if v is not None})
     except InvalidParameters as exc:
         raise UsageError(f"parameters: {exc}") from exc

@@ -154,7 +154,13 @@ def _execute(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -
     started = status.started_by is not None and status.started_by >= first
     if status.motion == "finished" and ours(status) and started:
         state = robot_state(session, topics, 5.0)
-        print(f"finished at {', '.join(f'{v:.4f}' for v in state.tool_pose[:3])} m")
+        ran = status.duration
+        slowed = (
+            f" after {ran:.2f} s (slowed down for the joints' speed limits)"
+            if ran is not None and ran > duration + 1e-3
+            else ""
+        )
+        print(f"finished at {', '.join(f'{v:.4f}' for v in state.tool_pose[:3])} m{slowed}")
         return 0
     if sum(status.errors.values()) > refusals:
         warn(f"robot refused: {status.error}")

@@ -88,8 +88,13 @@ def psi(distance: Array, d_max: float) -> Array:
     return result
 
 
-def build_links(demo: Demonstration, d_max: float | None, start_link: bool) -> Links:
-    """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`)."""
+def build_links(
+    demo: Demonstration, d_max: float | None, start_link: bool, d_start: float | None = None
+) -> Links:
+    """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`).
+
+    The robot start pose, if ``start_link``, is linked over ``d_start`` [m] (None: ``d_max``).
+    """
     d = default_d_max(demo) if d_max is None else float(d_max)
     if not d > 0.0:
         why = "its references all have radius 0" if demo.references else "it has no references"
@@ -111,14 +116,17 @@ def build_links(demo: Demonstration, d_max: float | None, start_link: bool) -> L
         weights.append(psi(dist[linked], d))
 
     if start_link:
-        # The start pose is linked to the *leading* run of samples within d_max: a task that
-        # returns to where it started must not be tied to the robot's new start at its end.
+        # The start pose is linked to the *leading* run of samples within d_start: a task that
+        # returns to where it started must not be tied to the robot's new start at its end. Its
+        # range is its own: the start is not an object, and moving the first d_max of a
+        # demonstration rigidly with it fits real demonstrations worse (docs/algorithm.md).
+        reach = d if d_start is None else float(d_start)
         dist = np.linalg.norm(poses[:, :3] - poses[0, :3], axis=1)
-        outside = np.flatnonzero(dist >= d)
+        outside = np.flatnonzero(dist >= reach)
         run = np.arange(outside[0] if outside.size else demo.n)
         samples.append(run)
         slots.append(np.full(run.size, len(slot_ids)))
-        weights.append(psi(dist[run], d))
+        weights.append(psi(dist[run], reach))
         slot_ids.append(START_SLOT_ID)
         slot_poses.append(poses[0])
 

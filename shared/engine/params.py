@@ -45,6 +45,10 @@ class EngineParams:
             for the stiffest mode.
         d_max: link range [m] (III-C); None means 2·s_max, the largest bounding-sphere diameter.
         start_link: link the robot start pose, as a reference, to the first samples.
+        d_start: range [m] of the start link: the leading samples within this distance of the
+            demonstrated start are linked to the robot start pose, with ψ computed over this range
+            (the paper gives the start no bounding sphere); None: d_max. The default 0.1 m is
+            measured on real demonstrations (docs/algorithm.md, "The start link's range").
         eps: stop when the kinetic energy E [J] falls below this (III-D) …
         tol: … and the distance to equilibrium, estimated as ‖F‖/λ_min, is below this [m, rad].
         max_steps: step budget of one adaptation.
@@ -65,6 +69,7 @@ class EngineParams:
     dt: float | None = None
     d_max: float | None = None
     start_link: bool = True
+    d_start: float | None = 0.1
     eps: float = 1e-10
     tol: float = 1e-5
     max_steps: int = 100_000
@@ -89,7 +94,7 @@ class EngineParams:
                 continue
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")
-            if value < 0 or (value == 0 and f.name in ("dt", "d_max", "max_steps")):
+            if value < 0 or (value == 0 and f.name in ("dt", "d_max", "d_start", "max_steps")):
                 raise InvalidParameters(f"{f.name} must be positive, got {value!r}")
 
     def with_(self, **changes: object) -> EngineParams:

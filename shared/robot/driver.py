@@ -78,8 +78,10 @@ class DriverConfig:
         blend_speed_fraction: the blend is made long enough that its own joint speed stays below
             this fraction of each joint's velocity limit.
         ik: IK settings (tolerances decide what counts as reachable).
-        strict: refuse trajectories whose joints would exceed their velocity limits (reach is
-            always enforced).
+        retime: slow down the segments whose joints would exceed their velocity limits at the
+            given timing, and execute the rest as timed (:mod:`shared.robot.retime`).
+        strict: without ``retime``, refuse trajectories whose joints would exceed their velocity
+            limits (reach is always enforced).
     """
 
     arm: ArmModel | None = None
@@ -90,6 +92,7 @@ class DriverConfig:
     blend_time: float = 0.3
     blend_speed_fraction: float = 0.5
     ik: IKOptions = field(default_factory=IKOptions)
+    retime: bool = True
     strict: bool = True
 
     def __post_init__(self) -> None:
@@ -129,8 +132,9 @@ class RobotDriver(Protocol):
         """Start (or retarget to) ``trajectory``; returns its feasibility report.
 
         Raises :class:`~shared.robot.errors.InfeasibleTrajectory` (with the report) and keeps
-        the current motion when a sample still to be executed is out of reach (or, if strict,
-        too fast).
+        the current motion when a sample still to be executed is out of reach (or too fast,
+        for a driver that neither retimes nor accepts that). A driver that slows the trajectory
+        down says so in the report's ``retiming``.
         """
         ...
 

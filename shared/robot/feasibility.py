@@ -42,6 +42,48 @@ def joint_speeds(times: Array, q: Array) -> Array:
 
 
 @dataclass(frozen=True, eq=False)
+class Retiming:
+    """How a trajectory was slowed down to keep its joints within their velocity limits.
+
+    Attributes:
+        source_times: (n,) sample times as given [s].
+        times: (n,) sample times as executed [s]; no segment is shorter than before.
+    """
+
+    source_times: Array
+    times: Array
+
+    @property
+    def factors(self) -> Array:
+        """(n-1,) how many times longer each segment takes (1: unchanged; inf: it had none)."""
+        before, after = np.diff(self.source_times), np.diff(self.times)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            result: Array = np.where(
+                before > 0.0, after / before, np.where(after > before, np.inf, 1.0)
+            )
+        return result
+
+    @property
+    def slowed(self) -> int:
+        """Number of segments that take longer than given."""
+        return int(np.count_nonzero(self.factors > 1.0))
+
+    @property
+    def duration(self) -> float:
+        """Executed duration [s]."""
+        return float(self.times[-1] - self.times[0])
+
+    def summary(self) -> str:
+        """One line for logs."""
+        factors = self.factors
+        before = float(self.source_times[-1] - self.source_times[0])
+        return (
+            f"slowed {self.slowed} segments (up to {float(factors.max()):.2f}x) to keep the "
+            f"joints within their speed limits: {before:.2f} s -> {self.duration:.2f} s"
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class FeasibilityReport:
     """Reach, limits and speed of one joint trajectory (see the module docstring).
 
@@ -54,6 +96,8 @@ class FeasibilityReport:
         speeds: (n-1, j) joint speeds between consecutive samples [rad/s].
         velocity_limits: (j,) [rad/s].
         too_fast: indices i of the segments (sample i to i+1) with a joint above its limit.
+        retiming: how the timing was changed before these speeds were measured (None: the
+            trajectory's own timing; :mod:`shared.robot.retime`).
     """
 
     position_errors: Array
@@ -64,6 +108,7 @@ class FeasibilityReport:
     speeds: Array
     velocity_limits: Array
     too_fast: tuple[int, ...]
+    retiming: Retiming | None = None
 
     @property
     def n(self) -> int:
@@ -116,6 +161,8 @@ class FeasibilityReport:
                 f"joints too fast on {len(bad_speed)} segments (first {bad_speed[0]}): run "
                 f"{self.time_scale:.2f}x slower"
             )
+        if self.retiming is not None:
+            parts.append(self.retiming.summary())
         if self.at_limit:
             parts.append(f"{len(self.at_limit)} samples at a joint limit")
         if not bad_reach and not bad_speed:

@@ -26,6 +26,7 @@ from .clock import Clock, ManualClock
 from .driver import DriverConfig, DriverState, Motion
 from .errors import DriverError, InfeasibleTrajectory, NotConnected
 from .feasibility import FeasibilityReport
+from .retime import from_source_time, retime_plan, to_source_time
 from .trajectory import ToolTrajectory
 from .trajectory_ik import TrajectoryPlan, solve_trajectory
 
@@ -136,12 +137,14 @@ class PlaybackDriver(ABC):
             now = self._sync()
             q_now = self._current(now)[0]
             retarget = self._motion is Motion.EXECUTING and self._segment is not None
-            tau = self._segment.progress(now) if retarget and self._segment else trajectory.times[0]
+            tau = self._source_progress(now) if retarget else float(trajectory.times[0])
             generation = self._generation
             self._planning += 1
         try:
             join = trajectory_join_index(trajectory, tau)
             plan = solve_trajectory(self._planner, trajectory, q_now, join, self.config.ik)
+            if self.config.retime:
+                plan = retime_plan(self.arm, plan, join)
         finally:
             with self._lock:
                 self._planning -= 1
@@ -159,7 +162,9 @@ class PlaybackDriver(ABC):
             # Solving took time on a real clock: join where the arm is now, not where it was.
             later = self._sync()
             if retarget and self._segment is not None:
-                tau = self._segment.progress(self._frozen_time(later))
+                tau = self._source_progress(later)
+            # The new plan may be retimed: join it at the same moment of the given timing.
+            tau = from_source_time(plan, tau)
             q_sw, _, g_sw = self._current(later)
             offset = q_sw - plan.joints.q_at(tau)
             self._segment = Segment(plan, later, tau, q_sw, g_sw, self._blend_duration(offset))
@@ -226,6 +231,12 @@ class PlaybackDriver(ABC):
             elif now >= end:
                 self._halt(end, Motion.FINISHED)
         return now
+
+    def _source_progress(self, now: float) -> float:
+        """The current plan's progress at ``now`` on its given (not retimed) time axis [s]."""
+        assert self._segment is not None
+        segment = self._segment
+        return to_source_time(segment.plan, segment.progress(self._frozen_time(now)))
 
     def _frozen_time(self, now: float) -> float:
         return now if self._motion is Motion.EXECUTING else min(now, self._halt_time)

@@ -163,6 +163,7 @@ def test_bad_references_file(capsys: pytest.CaptureFixture[str]) -> None:
     [
         (["--dmax", "-1"], "--dmax: must be > 0, got '-1'"),
         (["--dmax", "nan"], "--dmax: 'nan' is not a finite number"),
+        (["--dstart", "0"], "--dstart: must be > 0, got '0'"),
         (["--law", "cubic"], "--law: invalid choice: 'cubic'"),
         (["--max-steps", "0"], "--max-steps: must be > 0, got '0'"),
         (["--max-steps", "1.5"], "--max-steps: '1.5' is not a whole number"),

@@ -87,6 +87,43 @@ def test_the_first_sample_lies_on_a_changed_robot_start(demo: Demonstration) -> 
     assert np.degrees(quat_angle(out[0, 3:], start[3:])) <= 0.5
 
 
+@pytest.mark.parametrize("d_start", [0.03, 0.1, None])
+def test_the_start_is_linked_to_the_leading_samples_within_d_start(
+    demo: Demonstration, d_start: float | None
+) -> None:
+    params = EngineParams(d_start=d_start)
+    sim = ParticleSimulation(demo, params)
+    slot = sim.links.start_slot
+    assert slot is not None
+    held, weights = sim.links.reference_links(slot)
+    reach = sim.links.d_max if d_start is None else d_start
+    dist = np.linalg.norm(demo.poses[:, :3] - demo.poses[0, :3], axis=1)
+    first_outside = int(np.argmax(dist >= reach))
+    assert first_outside > 1
+    assert held.tolist() == list(range(first_outside))
+    np.testing.assert_allclose(weights, (reach - dist[:first_outside]) / reach, rtol=0, atol=1e-15)
+
+
+def test_a_moved_start_carries_only_the_samples_within_d_start_rigidly(
+    demo: Demonstration,
+) -> None:
+    # The start moves 5 cm; samples near it move almost as far, the ones far along the
+    # transfer much less: the displacement decays along the chain instead of moving d_max of
+    # trajectory as one piece.
+    start = demo.poses[0].copy()
+    start[:3] += [0.0, 0.05, 0.0]
+    scene = Scene.of(demo.references, start)
+    dist = np.linalg.norm(demo.poses[:, :3] - demo.poses[0, :3], axis=1)
+    moved = {}
+    for d_start in (0.03, None):
+        out = adapt(demo, scene, EngineParams(d_start=d_start)).demonstration.poses
+        moved[d_start] = np.linalg.norm(out[:, :3] - demo.poses[:, :3], axis=1)
+    near, mid = dist < 0.01, (dist > 0.05) & (dist < 0.15) & (np.arange(demo.n) < demo.n // 3)
+    assert near.any() and mid.any()
+    assert np.min(moved[0.03][near]) > 0.045
+    assert np.mean(moved[0.03][mid]) < np.mean(moved[None][mid]) - 0.005
+
+
 def test_no_converged_sample_lies_inside_an_obstacle_on_the_path(demo: Demonstration) -> None:
     on_path = demo.poses[demo.n // 5, :3] + np.array([0.01, 0.0, 0.0])
     obstacle = Reference("obstacle", np.concatenate((on_path, [0, 0, 0, 1])), 0.04)

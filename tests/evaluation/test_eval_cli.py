@@ -112,3 +112,15 @@ def test_bad_arguments_exit_2_with_one_line(
     argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
     assert main(argv) == 2
     assert says in _one_error_line(capsys)
+
+
+def test_engine_options_reach_the_particle_method(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "run"
+    args = ["eval", "synthetic", "--per-series", "1", "-o", str(out), "--quiet"]
+    assert main([*args, "--methods", "particles", "--dmax", "0.3", "--dstart", "0.04"]) == 0
+    capsys.readouterr()
+    engine = json.loads((out / "params.json").read_text())["methods"]["particles"]
+    assert engine["d_max"] == 0.3
+    assert engine["d_start"] == 0.04

@@ -98,15 +98,66 @@ def test_unreachable_trajectory_is_refused_and_the_arm_keeps_going(backend: str)
     _at_sample(driver, 40)
 
 
-def test_too_fast_trajectory_is_refused_unless_not_strict(backend: str) -> None:
+def _driver(
+    backend: str, retime: bool = True, strict: bool = True
+) -> tuple[RobotDriver, ManualClock]:
+    clock = ManualClock()
+    config = DriverConfig(
+        arm=ARM, clock=clock, q_initial=Q[0], watchdog_timeout=None, retime=retime, strict=strict
+    )
+    driver = make_driver(backend, config)
+    driver.connect()
+    return driver, clock
+
+
+def test_too_fast_trajectory_is_refused_without_retiming_unless_not_strict(backend: str) -> None:
     fast = ToolTrajectory(T / 20.0, POSES)
-    driver, _ = connected_driver(backend, ARM, Q[0])
+    driver, _ = _driver(backend, retime=False)
     with pytest.raises(InfeasibleTrajectory, match="too fast"):
         driver.execute(fast)
     assert driver.state().motion is Motion.IDLE
-    lax = make_driver(backend, DriverConfig(arm=ARM, q_initial=Q[0], strict=False))
-    lax.connect()
-    assert lax.execute(fast).too_fast
+    lax, _ = _driver(backend, retime=False, strict=False)
+    report = lax.execute(fast)
+    assert report.too_fast and report.retiming is None
+
+
+def test_too_fast_segments_are_slowed_down_and_the_others_keep_their_timing(backend: str) -> None:
+    # The second half runs 8x faster than the first: only it needs more time.
+    times = np.concatenate((T[:41], T[40] + (T[41:] - T[40]) / 8.0))
+    driver, clock = _driver(backend)
+    report = driver.execute(ToolTrajectory(times, POSES, GRIPPER))
+    retiming = report.retiming
+    assert retiming is not None and report.feasible and not report.too_fast
+    np.testing.assert_array_equal(retiming.source_times, times)
+    np.testing.assert_array_equal(retiming.times[:41], times[:41])
+    assert retiming.slowed > 0 and np.all(retiming.factors[:40] == 1.0)
+    assert np.all(np.max(report.speeds / report.velocity_limits, axis=1) <= 0.95 + 1e-9)
+    assert "slowed" in report.summary()
+    # It plays on the new timing: sample 60 is reached at its retimed time, and it ends there.
+    clock.advance(float(retiming.times[60]))
+    _at_sample(driver, 60)
+    clock.advance(float(retiming.times[-1] - retiming.times[60]) + 0.01)
+    assert driver.state().motion is Motion.FINISHED
+    _at_sample(driver, TRAJECTORY.n - 1)
+
+
+def test_a_retarget_of_a_retimed_trajectory_joins_at_the_same_sample(backend: str) -> None:
+    times = np.concatenate((T[:41], T[40] + (T[41:] - T[40]) / 8.0))
+    driver, clock = _driver(backend)
+    first = driver.execute(ToolTrajectory(times, POSES)).retiming
+    assert first is not None
+    clock.advance(float(first.times[60]))
+    shifted = POSES.copy()
+    shifted[:, 1] += 0.005
+    second = driver.execute(ToolTrajectory(times, shifted)).retiming
+    assert second is not None
+    # Joined at sample 60 of the new trajectory (its given time), not at the retimed clock time.
+    assert driver.state().sample_index == 60
+    clock.advance(float(second.times[-1] - second.times[60]) + 0.5)  # past the end and the blend
+    state = driver.state()
+    assert state.motion is Motion.FINISHED
+    pos, ang = pose_errors(state.tool_pose, shifted[-1])
+    assert pos <= POS_TOL and ang <= ANG_TOL
 
 
 def test_stop_freezes_the_arm(backend: str) -> None:

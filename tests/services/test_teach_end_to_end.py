@@ -106,8 +106,12 @@ def test_teach_store_adapt_execute(tmp_path: Path, capsys: pytest.CaptureFixture
         assert np.linalg.norm(adapted.poses[-1, :3] - (taught.poses[-1, :3] + shift[:3])) < 0.01
         assert np.linalg.norm(adapted.poses[-1, :3] - taught.poses[-1, :3]) > 0.03
 
-        # Execute: the tool ends at the adapted trajectory's last pose (IK accuracy).
+        # Execute: the tool ends at the adapted trajectory's last pose (IK accuracy). The robot
+        # rests at the end of the taught path, so the adapted trajectory starts there and must
+        # cross back in the demonstrated time of its first samples: the robot slows those down.
+        capsys.readouterr()
         assert pbd(["robot", "execute", *hub]) == 0, stack.logs()
+        assert "slowed down for the joints' speed limits" in capsys.readouterr().out
         state = robot_state(session, TOPICS, 5.0)
         end = adapted.poses[-1]
         assert np.linalg.norm(state.tool_pose[:3] - end[:3]) <= 1e-4
