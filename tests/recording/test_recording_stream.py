@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import socket
-import subprocess
-import sys
 import time
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 
 import pytest
 import rerun as rr
+from live_viewer import headless_viewer
 from recording_readback import entity_paths, has_blueprint, recording_ids
 from rerun.sinks import is_recording_enabled
 from service_procs import wait_until
@@ -23,7 +22,7 @@ from shared.recording import (
     recording_id,
     rerun_disabled,
 )
-from shared.recording.recorder import DISABLED_VALUES, is_run_id, viewer_listening, viewer_url
+from shared.recording.recorder import DISABLED_VALUES, is_run_id, viewer_url
 
 T0 = datetime(2026, 12, 13, 22, 0, 0, tzinfo=UTC)
 
@@ -124,26 +123,9 @@ def test_live_viewer_receives_the_recording(tmp_path: Path) -> None:
     # A headless rerun server plays the viewer and saves what it receives.
     port = _free_port()
     received = tmp_path / "received.rrd"
-    server = subprocess.Popen(
-        [
-            str(Path(sys.executable).with_name("rerun")),
-            "--serve-grpc",
-            "--port",
-            str(port),
-            "--save",
-            str(received),
-        ],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    try:
-        url = viewer_url(f"127.0.0.1:{port}")
-        wait_until(lambda: viewer_listening(url, 0.1), 10.0, "the rerun server", poll_s=0.05)
+    with headless_viewer(port, received):
         t0 = time.monotonic()
         with open_recording("engine", new_run_id(), tmp_path, viewer=f"127.0.0.1:{port}") as rec:
             rec.log("engine/live", rr.Points3D([[1.0, 2.0, 3.0]]))
         assert time.monotonic() - t0 < 3.0
         wait_until(lambda: _has_entity(received, "engine/live"), 5.0, "the live entity", 0.05)
-    finally:
-        server.terminate()
-        server.wait(timeout=5.0)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from live_viewer import headless_viewer
 from recording_readback import entity_paths, recording_ids, rows
 from service_procs import REPO, free_port, wait_until
 
@@ -31,7 +32,7 @@ from services.perception.__main__ import parse_args as perception_args
 from services.robot.__main__ import parse_args as robot_args
 from shared.cli.registry import load_commands
 from shared.recording import new_run_id, paths, recording_id
-from shared.recording.recorder import is_run_id, viewer_listening, viewer_url
+from shared.recording.recorder import is_run_id
 
 UP_TIMEOUT_S = 60.0  # [s] five interpreters and two setup commands on a loaded 2-core machine
 RUN_ID = "20261213T230000.000Z"
@@ -118,19 +119,6 @@ def _small_manifest(path: Path) -> Path:
     return path
 
 
-def _live_viewer(port: int, save: Path) -> subprocess.Popen[bytes]:
-    """A headless rerun server standing in for the viewer; it saves what it receives."""
-    rerun = str(Path(sys.executable).with_name("rerun"))
-    server = subprocess.Popen(
-        [rerun, "--serve-grpc", "--port", str(port), "--save", str(save)],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    url = viewer_url(f"127.0.0.1:{port}")
-    wait_until(lambda: viewer_listening(url, 0.1), 10.0, "the rerun server", poll_s=0.05)
-    return server
-
-
 def _has_demonstration(path: Path) -> bool:
     try:
         return paths.ENGINE_DEMONSTRATION in entity_paths(path)
@@ -138,16 +126,12 @@ def _has_demonstration(path: Path) -> bool:
         return False
 
 
-def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -> None:
-    run_id = new_run_id()
-    recordings = tmp_path / "recordings"
-    port = free_port()
-    live = tmp_path / "live.rrd"
-    server = _live_viewer(port, live)
+def _run_launcher(run_id: str, recordings: Path, viewer_port: int, tmp_path: Path) -> str:
+    """Run the launcher with a small manifest until it is up, Ctrl-C it; its whole output."""
     argv = [
         *(sys.executable, "-m", "services.launcher", "--endpoint", f"tcp/127.0.0.1:{free_port()}"),
         *("--recordings", str(recordings), "--manifest", str(_small_manifest(tmp_path / "m.yaml"))),
-        *("--run-id", run_id, "--engine-mode", "simulate", "--viewer", f"127.0.0.1:{port}"),
+        *("--run-id", run_id, "--engine-mode", "simulate", "--viewer", f"127.0.0.1:{viewer_port}"),
     ]
     proc = subprocess.Popen(
         argv, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
@@ -168,13 +152,18 @@ def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -
         if proc.poll() is None:  # a failed wait: leave nothing behind (the children follow)
             proc.send_signal(signal.SIGINT)
             proc.wait(30.0)
-        try:
-            # The live viewer got the run too (make up VIEWER=...).
-            wait_until(lambda: _has_demonstration(live), 10.0, "the live viewer's copy")
-        finally:
-            server.terminate()
-            server.wait(10.0)
-    out = "".join(lines)
+    return "".join(lines)
+
+
+def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -> None:
+    run_id = new_run_id()
+    recordings = tmp_path / "recordings"
+    port = free_port()
+    live = tmp_path / "live.rrd"
+    with headless_viewer(port, live):
+        out = _run_launcher(run_id, recordings, port, tmp_path)
+        # The live viewer got the run too (make up VIEWER=...).
+        wait_until(lambda: _has_demonstration(live), 10.0, "the live viewer's copy")
     assert f"run {run_id}: recording to {recordings / run_id}/" in out
     assert "engine (simulate mode)" in out  # --engine-mode reached the engine
     path = recordings / run_id / "engine.rrd"
