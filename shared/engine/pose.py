@@ -78,8 +78,11 @@ def quat_log(q: Array) -> Array:
     s = np.linalg.norm(v, axis=-1, keepdims=True)
     w = q[..., 3:4]
     angle = 2.0 * np.arctan2(s, w)
-    # angle / s → 2 / w as s → 0 (w → 1).
-    scale = np.where(s > _SMALL_ANGLE, angle / np.maximum(s, _SMALL_ANGLE), 2.0 / w)
+    # angle / s → 2 / w as s → 0 (w → 1). The floor on w only keeps the unused branch finite
+    # for half-turns (w = 0), where np.where would otherwise warn about a division by zero.
+    scale = np.where(
+        s > _SMALL_ANGLE, angle / np.maximum(s, _SMALL_ANGLE), 2.0 / np.maximum(w, 0.5)
+    )
     result: Array = v * scale
     return result
 

@@ -144,7 +144,7 @@ class PlaybackDriver(ABC):
             join = trajectory_join_index(trajectory, tau)
             plan = solve_trajectory(self._planner, trajectory, q_now, join, self.config.ik)
             if self.config.retime:
-                plan = retime_plan(self.arm, plan, join)
+                plan = retime_plan(self._planner, plan, join)
         finally:
             with self._lock:
                 self._planning -= 1

@@ -45,6 +45,12 @@ def test_log_takes_the_shortest_arc_for_either_sign() -> None:
     assert np.all(np.linalg.norm(quat_log(q), axis=1) <= np.pi + 1e-12)
 
 
+@pytest.mark.filterwarnings("error")
+def test_half_turns_have_a_rotation_vector_of_length_pi_without_warnings() -> None:
+    half_turns = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.6, 0.8, 0.0]])
+    np.testing.assert_allclose(quat_log(half_turns), np.pi * half_turns[:, :3], atol=1e-15)
+
+
 @pytest.mark.parametrize("angle", [0.0, 1e-12, 1e-9, 1e-6, 0.3])
 def test_small_angles_are_accurate(angle: float) -> None:
     r = np.array([angle, 0.0, 0.0])
