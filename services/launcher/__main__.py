@@ -11,9 +11,9 @@ import time
 from pathlib import Path
 
 import psutil
-import zenoh
 
 from shared.cli.registry import load_commands
+from shared.contract.session import init_rust_logging
 from shared.recording import new_run_id
 from shared.recording.options import check_run_id
 from shared.recording.recorder import viewer_url
@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
     if other is not None:
         print(f"launcher: already running (pid {other}); stop it with make down", file=sys.stderr)
         return 1
-    zenoh.init_log_from_env_or("error")
+    init_rust_logging()
     config.pid_file.write_text(f"{os.getpid()}\n")
     try:
         with config.log_file.open("w") as log:

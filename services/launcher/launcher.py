@@ -27,7 +27,7 @@ from types import FrameType
 
 import zenoh
 
-from shared.contract.session import load_config
+from shared.contract.session import RUST_LOG_DEFAULT, load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
 from shared.recording import new_run_id, rerun_disabled
 
@@ -100,6 +100,7 @@ class Launcher:
         self._env = {
             **os.environ,
             "PYTHONUNBUFFERED": "1",  # lines arrive as they are written, not at exit
+            "RUST_LOG": os.environ.get("RUST_LOG", RUST_LOG_DEFAULT),
             "PBD_CONNECT": config.endpoint,
             "PBD_RUN_ID": config.run_id,
         }

@@ -16,6 +16,7 @@ from pathlib import Path
 import zenoh
 
 from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
+from shared.contract.session import init_rust_logging
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.perception.camera import read_calibration
 from shared.perception.errors import PerceptionError
@@ -140,7 +141,7 @@ def prepare(config: PerceptionConfig) -> Inputs:
 def main(argv: list[str] | None = None) -> int:
     """Run the service until SIGINT or SIGTERM; returns the exit status."""
     config = parse_args(argv)
-    zenoh.init_log_from_env_or("error")
+    init_rust_logging()
     stop = stop_on_signals(log)
     log.info("starting perception: %s", config)
     try:

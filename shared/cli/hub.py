@@ -13,7 +13,7 @@ from contextlib import contextmanager
 
 import zenoh
 
-from shared.contract.session import ServiceError, load_config
+from shared.contract.session import ServiceError, init_rust_logging, load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
 
 from .console import UsageError
@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser, timeout: bool = True) -> None
 @contextmanager
 def connected(args: argparse.Namespace) -> Iterator[tuple[zenoh.Session, Topics]]:
     """A client session of the hub and the topics; service failures become one-line errors."""
-    zenoh.init_log_from_env_or("error")
+    init_rust_logging()
     config = load_config("client", connect=[args.connect], connect_timeout_s=args.connect_timeout)
     try:
         session = zenoh.open(config)

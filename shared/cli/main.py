@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from shared.contract.session import RUST_LOG_DEFAULT
 from shared.engine.errors import EngineError
 from shared.formats import FormatError
 
@@ -53,6 +54,8 @@ def _silence_stdout() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``pbd`` with ``argv`` (default: the process's arguments) and return the exit status."""
+    # Before any command module imports rerun, which reads it then (RUST_LOG_DEFAULT says why).
+    os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)
     commands = load_commands()
     parser = build_parser(commands)
     try:

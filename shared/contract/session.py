@@ -34,6 +34,16 @@ DEPLOY_ZENOH = Path(__file__).resolve().parents[2] / "deploy" / "zenoh"
 
 PROFILES = ("hub", "client")
 
+#: Log level of the Rust libraries (zenoh, rerun) unless RUST_LOG says otherwise: errors only.
+#: Rerun would otherwise warn once per recording file about the footer the recorder leaves out
+#: on purpose (shared/recording/recorder.py); rerun reads RUST_LOG when it is first imported.
+RUST_LOG_DEFAULT = "error"
+
+
+def init_rust_logging() -> None:
+    """Zenoh's log level from RUST_LOG, else :data:`RUST_LOG_DEFAULT`."""
+    zenoh.init_log_from_env_or(RUST_LOG_DEFAULT)
+
 
 class ServiceError(Exception):
     """A query to a service did not produce a reply."""
@@ -220,7 +230,7 @@ def serve(
     Configuration errors (``refused``) exit 2 and Zenoh failures (a taken port, no hub within
     ``--connect-timeout``) exit 1, each as one log line without a traceback.
     """
-    zenoh.init_log_from_env_or("error")
+    init_rust_logging()
     stop = stop_on_signals(logger)
     logger.info("starting %s: %s", name, config)
     try:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -15,9 +16,17 @@ from shared.formats import loads_result, read_demonstration, read_scene
 PBD = Path(sys.executable).parent / "pbd"
 
 
-def _pbd(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+def _pbd(
+    *args: str, cwd: Path, env: dict[str, str] | None = None
+) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [str(PBD), *args], cwd=cwd, capture_output=True, text=True, timeout=300, check=False
+        [str(PBD), *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+        env=env,
     )
 
 
@@ -53,3 +62,17 @@ def test_pbd_error_is_one_line_and_status_2(tmp_path: Path) -> None:
     assert done.stderr == (
         "pbd: error: broken.json: line 1 column 42: invalid JSON: Expecting value\n"
     )
+
+
+def test_recording_commands_print_no_rerun_warnings(tmp_path: Path) -> None:
+    # The recorder leaves the file footer out on purpose; rerun's warning about it must not
+    # reach the user (RUST_LOG_DEFAULT), and an explicit RUST_LOG still wins.
+    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}
+    args = ("eval", "experiment2", "--record", "--samples", "60", "--engine-method", "solve")
+    quiet = _pbd(*args, "-o", "quiet", cwd=tmp_path, env=env)
+    assert quiet.returncode == 0, quiet.stderr
+    assert (tmp_path / "quiet" / "rerun" / "t3.rrd").is_file()
+    assert quiet.stderr == ""
+    loud = _pbd(*args, "-o", "loud", cwd=tmp_path, env={**env, "RUST_LOG": "warn"})
+    assert loud.returncode == 0, loud.stderr
+    assert "write_footer" in loud.stderr
