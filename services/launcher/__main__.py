@@ -12,7 +12,7 @@ from pathlib import Path
 
 import psutil
 
-from shared.cli.registry import load_commands
+from shared.cli.registry import command_names
 from shared.contract.session import init_rust_logging
 from shared.recording import new_run_id
 from shared.recording.options import check_run_id
@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     except ManifestError as exc:
         print(f"launcher: {exc}", file=sys.stderr)
         return 2
-    wrong = problems(manifest, frozenset(c.name for c in load_commands()), config.prefix)
+    wrong = problems(manifest, command_names(), config.prefix)
     if wrong:
         print(f"launcher: {config.manifest}: " + "; ".join(wrong), file=sys.stderr)
         return 2

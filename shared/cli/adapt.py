@@ -218,7 +218,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="adapt",
-    help="adapt a demonstration to a new scene",
     configure=configure,
     run=run,
 )

@@ -82,7 +82,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="calibrate",
-    help="compute camera intrinsics from chessboard images (OpenCV calibration YAML)",
     configure=configure,
     run=run,
 )

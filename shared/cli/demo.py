@@ -122,7 +122,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="demo",
-    help="list, show, import and export the stored demonstrations",
     configure=configure,
     run=run,
 )

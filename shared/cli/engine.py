@@ -34,7 +34,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="engine",
-    help="control the running engine (load a demonstration)",
     configure=configure,
     run=run,
 )

@@ -332,7 +332,6 @@ def _one_line(summary: dict[str, object]) -> str:
 
 COMMAND = Command(
     name="eval",
-    help="the paper's Experiment 1 (cross-validation) with baselines, and Experiment 2",
     configure=configure,
     run=run,
 )

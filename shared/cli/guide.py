@@ -105,7 +105,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="guide",
-    help="move the simulated robot along a path (CSV t,x,y,z,qx,qy,qz,qw[,gripper])",
     configure=configure,
     run=run,
 )

@@ -18,7 +18,7 @@ from shared.engine.errors import EngineError
 from shared.formats import FormatError
 
 from .console import UsageError, error
-from .registry import Command, load_commands
+from .registry import COMMANDS, Command, load_command
 
 
 class _Parser(argparse.ArgumentParser):
@@ -31,18 +31,27 @@ class _Parser(argparse.ArgumentParser):
         raise UsageError(f"{message.removeprefix('argument ')} (see '{self.prog} --help')")
 
 
-def build_parser(commands: Sequence[Command]) -> argparse.ArgumentParser:
-    """The ``pbd`` parser with one subparser per command."""
+def build_parser(chosen: Command | None = None) -> argparse.ArgumentParser:
+    """The ``pbd`` parser: every command listed, only ``chosen``'s arguments configured."""
     parser = _Parser(
         prog="pbd",
         description="One-shot robot programming by demonstration with oriented particles.",
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for command in commands:
-        command_parser = sub.add_parser(command.name, help=command.help, description=command.help)
-        command.configure(command_parser)
-        command_parser.set_defaults(run=command.run)
+    for name, entry in COMMANDS.items():
+        command_parser = sub.add_parser(name, help=entry.help, description=entry.help)
+        if chosen is not None and chosen.name == name:
+            chosen.configure(command_parser)
+            command_parser.set_defaults(run=chosen.run)
     return parser
+
+
+def _chosen(argv: Sequence[str]) -> Command | None:
+    """The command ``argv`` names (its first word that is not an option), loaded; None if none."""
+    for word in argv:
+        if not word.startswith("-"):
+            return load_command(word) if word in COMMANDS else None
+    return None
 
 
 def _silence_stdout() -> None:
@@ -56,12 +65,12 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``pbd`` with ``argv`` (default: the process's arguments) and return the exit status."""
     # Before any command module imports rerun, which reads it then (RUST_LOG_DEFAULT says why).
     os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)
-    commands = load_commands()
-    parser = build_parser(commands)
+    words = sys.argv[1:] if argv is None else argv
+    parser = build_parser(_chosen(words))
     try:
-        args = parser.parse_args(argv)
+        args = parser.parse_args(words)
         if args.command is None:
-            names = ", ".join(c.name for c in commands)
+            names = ", ".join(COMMANDS)
             raise UsageError(f"a command is required ({names}); see 'pbd --help'")
         status: int = args.run(args)
         return status

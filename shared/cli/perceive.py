@@ -106,7 +106,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="perceive",
-    help="detect ArUco markers in an image or video and print the reference poses",
     configure=configure,
     run=run,
 )

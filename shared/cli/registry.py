@@ -1,14 +1,19 @@
 """The subcommands of ``pbd``.
 
 Each subcommand lives in its own module, which defines a module-level ``COMMAND`` (a
-:class:`Command`). Adding one is a new module plus one line in :data:`COMMAND_MODULES`.
+:class:`Command`); this table names the module and the one-line help of each. Adding one is a
+new module plus one entry in :data:`COMMANDS`.
+
+``pbd`` imports only the module of the command it runs: the modules pull in the engine, numba,
+scipy, matplotlib, OpenCV or Rerun, and importing all of them made every ``pbd scene move``
+wait over a second before it did anything.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 
 
@@ -17,8 +22,7 @@ class Command:
     """A subcommand: ``pbd <name> …``.
 
     Attributes:
-        name: the word on the command line.
-        help: one line for ``pbd --help``; also the subcommand's description.
+        name: the word on the command line (as in :data:`COMMANDS`).
         configure: adds the subcommand's arguments to its parser.
         run: does the work with the parsed arguments and returns the exit status. Bad input is
             raised, not printed: :class:`shared.formats.FormatError` for files,
@@ -26,37 +30,67 @@ class Command:
     """
 
     name: str
-    help: str
     configure: Callable[[argparse.ArgumentParser], None]
     run: Callable[[argparse.Namespace], int]
 
 
-#: Modules defining a ``COMMAND``, in the order ``pbd --help`` lists them.
-COMMAND_MODULES: tuple[str, ...] = (
-    "shared.cli.adapt",
-    "shared.cli.eval",
-    "shared.cli.scene",
-    "shared.cli.demo",
-    "shared.cli.engine",
-    "shared.cli.watch",
-    "shared.cli.status",
-    "shared.cli.perceive",
-    "shared.cli.calibrate",
-    "shared.cli.robot",
-    "shared.cli.teach",
-    "shared.cli.guide",
-)
+@dataclass(frozen=True)
+class Entry:
+    """Where a command lives and what ``pbd --help`` says of it."""
+
+    module: str
+    help: str
 
 
-def load_commands(modules: Sequence[str] = COMMAND_MODULES) -> list[Command]:
-    """The commands of ``modules``; a module without a proper ``COMMAND`` is a programming error."""
-    commands = []
-    for name in modules:
-        command = getattr(importlib.import_module(name), "COMMAND", None)
-        if not isinstance(command, Command):
-            raise TypeError(f"{name} does not define COMMAND = Command(...)")
-        commands.append(command)
-    names = [c.name for c in commands]
-    if len(set(names)) != len(names):
-        raise TypeError(f"two commands share a name: {names}")
-    return commands
+#: Every command by name, in the order ``pbd --help`` lists them.
+COMMANDS: dict[str, Entry] = {
+    "adapt": Entry("shared.cli.adapt", "adapt a demonstration to a new scene"),
+    "eval": Entry(
+        "shared.cli.eval",
+        "the paper's Experiment 1 (cross-validation) with baselines, and Experiment 2",
+    ),
+    "scene": Entry(
+        "shared.cli.scene", "show the engine's scene, send a new one or move one reference"
+    ),
+    "demo": Entry("shared.cli.demo", "list, show, import and export the stored demonstrations"),
+    "engine": Entry("shared.cli.engine", "control the running engine (load a demonstration)"),
+    "watch": Entry(
+        "shared.cli.watch", "print the engine's adapted trajectories and status as they arrive"
+    ),
+    "status": Entry("shared.cli.status", "list the live services and the engine's status"),
+    "perceive": Entry(
+        "shared.cli.perceive",
+        "detect ArUco markers in an image or video and print the reference poses",
+    ),
+    "calibrate": Entry(
+        "shared.cli.calibrate",
+        "compute camera intrinsics from chessboard images (OpenCV calibration YAML)",
+    ),
+    "robot": Entry(
+        "shared.cli.robot", "the robot: print its state, execute the adapted trajectory, stop"
+    ),
+    "teach": Entry(
+        "shared.cli.teach", "record a demonstration from the robot's motion (start NAME, stop)"
+    ),
+    "guide": Entry(
+        "shared.cli.guide",
+        "move the simulated robot along a path (CSV t,x,y,z,qx,qy,qz,qw[,gripper])",
+    ),
+}
+
+
+def command_names() -> frozenset[str]:
+    """The names of every command, without importing any of them."""
+    return frozenset(COMMANDS)
+
+
+def load_command(name: str) -> Command:
+    """The command called ``name`` (a key of :data:`COMMANDS`), importing its module.
+
+    A module without a ``COMMAND`` of that name is a programming error (TypeError).
+    """
+    module = COMMANDS[name].module
+    command = getattr(importlib.import_module(module), "COMMAND", None)
+    if not isinstance(command, Command) or command.name != name:
+        raise TypeError(f"{module} does not define COMMAND = Command({name!r}, ...)")
+    return command

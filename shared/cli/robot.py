@@ -191,7 +191,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="robot",
-    help="the robot: print its state, execute the adapted trajectory, stop",
     configure=configure,
     run=run,
 )

@@ -175,7 +175,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="scene",
-    help="show the engine's scene, send a new one or move one reference",
     configure=configure,
     run=run,
 )

@@ -42,7 +42,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="status",
-    help="list the live services and the engine's status",
     configure=configure,
     run=run,
 )

@@ -79,7 +79,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="teach",
-    help="record a demonstration from the robot's motion (start NAME, stop)",
     configure=configure,
     run=run,
 )

@@ -129,7 +129,6 @@ def run(args: argparse.Namespace) -> int:
 
 COMMAND = Command(
     name="watch",
-    help="print the engine's adapted trajectories and status as they arrive",
     configure=configure,
     run=run,
 )

@@ -15,11 +15,11 @@ trajectory's pull on them is ignored, as in the paper, where objects move only w
 from __future__ import annotations
 
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from . import fast
 from .errors import InvalidParameters, UnknownReference
 from .integrator import State, rk4_step
 from .links import Links, build_links
@@ -28,6 +28,9 @@ from .params import EngineParams
 from .potentials import LinkForces, Obstacles, clearance, obstacle_forces
 from .preprocess import remove_duplicates
 from .stiffness import Spectrum, auto_damping, auto_dt, spectrum
+
+if TYPE_CHECKING:
+    from .fast import FastKernel
 
 Array = NDArray[np.float64]
 
@@ -47,11 +50,14 @@ class ParticleSimulation:
         self._link_forces = LinkForces(self.links, self.params)
         # The compiled step (params.kernel == "numba"), None for the numpy reference or when numba
         # is unusable here (fast.available() has then logged why).
-        self._fast = (
-            fast.FastKernel(self.links, self.params)
-            if self.params.kernel == "numba" and fast.available()
-            else None
-        )
+        self._fast: FastKernel | None = None
+        if self.params.kernel == "numba":
+            # Imported here, not at the top: numba takes ~0.15 s to import, which every program
+            # that only reads or writes demonstrations (pbd scene, pbd demo) would pay.
+            from . import fast
+
+            if fast.available():
+                self._fast = fast.FastKernel(self.links, self.params)
         self.spectrum: Spectrum = spectrum(self.demonstration.n, self.links, self.params)
         if self.spectrum.pos_min == 0.0:
             raise InvalidParameters(

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,7 +12,7 @@ import pytest
 from formats_docs import demo_doc, reference, scene_doc, write_json
 
 from shared.cli.main import main
-from shared.cli.registry import COMMAND_MODULES, load_commands
+from shared.cli.registry import COMMANDS, Entry, load_command
 from shared.formats import loads_result, read_demonstration, read_result
 
 
@@ -114,8 +116,22 @@ def test_help_exits_zero(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--scene" in capsys.readouterr().out
 
 
-def test_registry_lists_adapt_and_refuses_a_module_without_command() -> None:
-    assert "shared.cli.adapt" in COMMAND_MODULES
-    assert "adapt" in [c.name for c in load_commands()]
+def test_every_registered_command_loads_under_its_name(monkeypatch: pytest.MonkeyPatch) -> None:
+    for name in COMMANDS:
+        assert load_command(name).name == name
+    monkeypatch.setitem(COMMANDS, "console", Entry("shared.cli.console", "not a command"))
     with pytest.raises(TypeError, match="does not define COMMAND"):
-        load_commands(["shared.cli.console"])
+        load_command("console")
+
+
+def test_pbd_imports_only_the_command_it_runs() -> None:
+    # Run in a fresh interpreter: this test process has imported everything already.
+    code = (
+        "import sys; from shared.cli.main import main; main(['scene', '--help']); "
+        "print(sorted(m for m in ('shared.cli.eval', 'shared.cli.adapt', 'numba', 'matplotlib') "
+        "if m in sys.modules))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
+    )
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -15,7 +15,7 @@ from engine_stack import EXAMPLE, TOPICS, Stack, example, running_stack, target_
 from service_procs import REPO, free_port
 
 from shared.cli.main import main
-from shared.cli.registry import load_commands
+from shared.cli.registry import COMMANDS, load_command
 from shared.contract.messages import AdaptedTrajectory, SceneUpdate
 from shared.contract.session import request
 from shared.formats import read_demonstration, read_scene
@@ -23,7 +23,8 @@ from shared.formats import read_demonstration, read_scene
 MOVED_SCENE = REPO / "shared" / "examples" / "pick_place_moved.json"
 PBD = Path(sys.executable).parent / "pbd"
 
-load_commands()  # imported once here, so that the timing below measures the connection only
+for _name in COMMANDS:  # imported once here, so that the timing below measures the connection
+    load_command(_name)
 
 
 @pytest.fixture(scope="module")

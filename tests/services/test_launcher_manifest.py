@@ -16,9 +16,9 @@ from services.launcher.manifest import (
     load_manifest,
     problems,
 )
-from shared.cli.registry import load_commands
+from shared.cli.registry import command_names
 
-PBD_COMMANDS = frozenset(c.name for c in load_commands())
+PBD_COMMANDS = command_names()
 
 
 def test_the_deployed_manifest_is_sound() -> None:

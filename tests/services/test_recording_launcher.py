@@ -30,7 +30,7 @@ from services.launcher.manifest import (
 from services.launcher.procs import Output
 from services.perception.__main__ import parse_args as perception_args
 from services.robot.__main__ import parse_args as robot_args
-from shared.cli.registry import load_commands
+from shared.cli.registry import command_names
 from shared.recording import new_run_id, paths, recording_id
 from shared.recording.recorder import is_run_id
 
@@ -95,7 +95,7 @@ def test_an_unknown_placeholder_is_a_manifest_problem() -> None:
 
 
 def _pbd() -> frozenset[str]:
-    return frozenset(c.name for c in load_commands())
+    return command_names()
 
 
 def _small_manifest(path: Path) -> Path:
