@@ -1,4 +1,4 @@
-"""Synthetic camera images of textured planes (ArUco markers, chessboards): tests without hardware.
+"""Synthetic camera images of textured planes (ArUco markers, calibration boards): no hardware.
 
 Each plane is a greyscale texture of known physical size at a pose in the base frame. It is drawn
 by warping the texture with the homography of its projected corners into a canvas supersampled
@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from shared.engine.pose import pose_compose, pose_inverse
 
 from .camera import CameraModel
+from .charuco import CharucoSpec
 from .frames import Array, rotation_of
 
 Image = NDArray[np.uint8]
@@ -80,6 +81,14 @@ def chessboard_plane(cols: int, rows: int, square: float, pose: Array) -> Plane:
             if (r + c) % 2 == 0:
                 board[(r + 1) * px : (r + 2) * px, (c + 1) * px : (c + 2) * px] = 0
     return Plane(board, (cols + 2) * square, (rows + 2) * square, np.asarray(pose))
+
+
+def charuco_plane(spec: CharucoSpec, pose: Array) -> Plane:
+    """The ChArUco board ``spec`` with a one-square white margin, centred on ``pose``."""
+    px = CELL_PX * 4  # a square spans several marker cells; keep each cell CELL_PX wide or more
+    size = ((spec.cols + 2) * px, (spec.rows + 2) * px)
+    texture = np.asarray(spec.board().generateImage(size, marginSize=px, borderBits=1), np.uint8)
+    return Plane(texture, (spec.cols + 2) * spec.square, (spec.rows + 2) * spec.square, pose)
 
 
 def _corners_in_camera(plane: Plane, pose_camera_base: Array) -> Array:

@@ -23,8 +23,9 @@ from scipy.spatial.transform import Rotation
 from shared.cli.main import main
 from shared.formats import read_scene
 from shared.perception.camera import CameraModel, read_calibration
+from shared.perception.charuco import CharucoSpec
 from shared.perception.frames import look_at
-from shared.perception.render import chessboard_plane, render, render_depth
+from shared.perception.render import charuco_plane, chessboard_plane, render, render_depth
 
 TRUTHS = {1: table_pose(0.42, -0.06, 0.3), 2: table_pose(0.50, 0.07, -0.8)}
 CAMERA_POSE = overhead_camera(0.6, tilt_deg=20.0)
@@ -211,3 +212,53 @@ def test_calibrate_with_too_few_boards(
     assert "found in 0 of 1 images; at least 3" in _fails(argv, capsys)
     bad = ["calibrate", "blank.png", "--chessboard", "7by5", "--square", "0.03", "-o", "c.yml"]
     assert "COLSxROWS" in _fails(bad, capsys)
+
+
+def test_calibrate_with_a_charuco_board(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    camera = CameraModel.pinhole(640, 480, 520.0)
+    spec = CharucoSpec(7, 5, 0.03, 0.022, "DICT_5X5_100")
+    rng = np.random.default_rng(4)
+    names = []
+    for i in range(6):
+        tilt = Rotation.from_euler("xyz", rng.uniform(-35, 35, 3), degrees=True).as_quat()
+        board = charuco_plane(spec, np.concatenate(([0.0, 0.0, 0.0], tilt)))
+        eye = [rng.uniform(-0.05, 0.05), rng.uniform(-0.05, 0.05), rng.uniform(0.4, 0.5)]
+        image = render(camera, look_at(eye, [0, 0, 0], up=(0, 1, 0)), [board], 4, 0.6, 2.0, rng)
+        names.append(str(write_image(Path(f"c{i}.png"), image)))
+    write_image(Path("blank.png"), np.full((480, 640, 3), 128, np.uint8))
+    argv = ["calibrate", *names, "blank.png", "--charuco", "7x5", "--square", "0.03"]
+    status = main([*argv, "--marker", "0.022", "--dictionary", "DICT_5X5_100", "-o", "cal.yml"])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    summary = json.loads(out)
+    assert summary["views"] == 6 and summary["rejected"] == ["blank.png"]
+    assert "blank.png: no 7x5 ChArUco board found" in err
+    found = read_calibration("cal.yml")
+    np.testing.assert_allclose(np.diag(found.matrix)[:2], [520.0, 520.0], rtol=0.01)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--charuco", "7x5"], "--charuco needs --marker M"),
+        (["--charuco", "7x5", "--marker", "0.04"], "--charuco: the marker edge (0.04 m) must be"),
+        (["--charuco", "7x5", "--marker", "0.02", "--dictionary", "DICT_X"], "unknown ArUco"),
+        (["--chessboard", "7x5", "--marker", "0.02"], "--marker, --dictionary and --legacy"),
+        (["--chessboard", "7x5", "--charuco", "7x5"], "not allowed with argument --chessboard"),
+        ([], "one of the arguments --chessboard --charuco is required"),
+    ],
+)
+def test_calibrate_board_options_are_checked(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    extra: list[str],
+    message: str,
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    write_image(Path("blank.png"), np.full((480, 640, 3), 128, np.uint8))
+    argv = ["calibrate", "blank.png", "--square", "0.03", "-o", "c.yml", *extra]
+    assert message in _fails(argv, capsys)
