@@ -3,10 +3,11 @@
 The path is a CSV table with the header ``t,x,y,z,qx,qy,qz,qw[,gripper]`` (seconds, metres, an
 xyzw quaternion in the robot base frame, the gripper opening in metres; an empty gripper cell
 keeps the opening). The robot service first brings the arm to the path's first pose at a safe
-speed, then plays the path at its timing through IK; a path out of reach or too fast for the
-arm is refused with the feasibility summary. ``--to-start`` only brings the arm to the first
-pose (before ``pbd teach start``, so that the recording holds the path alone). By default the
-command returns once the arm has finished.
+speed, then plays the path at its timing through IK; a path out of reach is refused with the
+feasibility summary, and the parts too fast for the arm's joints are slowed down (the command
+says so: a recording made meanwhile keeps the slower timing). ``--to-start`` only brings the
+arm to the first pose (before ``pbd teach start``, so that the recording holds the path alone).
+By default the command returns once the arm has finished.
 """
 
 from __future__ import annotations
@@ -90,7 +91,13 @@ def run(args: argparse.Namespace) -> int:
         path = DemonstrationMsg(path.name, path.times[:1], path.poses[:1], gripper=gripper)
     with hub.connected(args) as (session, topics):
         status = request(session, topics.robot_guide(), path, RobotStatus, args.timeout)
-        print(f"guiding the arm along {path.name} ({status.duration or 0.0:.2f} s)")
+        given = float(path.times[-1] - path.times[0])
+        slowed = (
+            f", slowed down from {given:.2f} s for the joints' speed limits"
+            if status.duration is not None and status.duration > given + 1e-3
+            else ""
+        )
+        print(f"guiding the arm along {path.name} ({status.duration or 0.0:.2f} s{slowed})")
         if not args.no_wait:
             status = wait_status(
                 session,

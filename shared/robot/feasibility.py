@@ -76,10 +76,14 @@ class Retiming:
     def summary(self) -> str:
         """One line for logs."""
         factors = self.factors
+        finite = factors[np.isfinite(factors)]
+        most = f"up to {float(finite.max()):.2f}x" if finite.size else "none timed"
+        if finite.size < factors.size:
+            most += f", {factors.size - finite.size} of no duration given one"
         before = float(self.source_times[-1] - self.source_times[0])
         return (
-            f"slowed {self.slowed} segments (up to {float(factors.max()):.2f}x) to keep the "
-            f"joints within their speed limits: {before:.2f} s -> {self.duration:.2f} s"
+            f"slowed {self.slowed} segments ({most}) to keep the joints within their speed "
+            f"limits: {before:.2f} s -> {self.duration:.2f} s"
         )
 
 

@@ -144,7 +144,11 @@ class PlaybackDriver(ABC):
             join = trajectory_join_index(trajectory, tau)
             plan = solve_trajectory(self._planner, trajectory, q_now, join, self.config.ik)
             if self.config.retime:
-                plan = retime_plan(self._planner, plan, join)
+                # The whole plan, also what the arm has passed already: that changes no motion,
+                # but keeps the time axes of successive plans alike (progress stays continuous
+                # across a retarget), and covers the segment before the join, which the arm is
+                # still in when the join is the nearest sample ahead.
+                plan = retime_plan(self._planner, plan)
         finally:
             with self._lock:
                 self._planning -= 1

@@ -10,8 +10,7 @@ its fastest joint needs, and leaves every other segment at its demonstrated dura
 
 with v_j the joint's velocity limit [rad/s] and f = :data:`SPEED_FRACTION` < 1, so that the
 stretched segments run a little below the limits rather than exactly on them. Nothing is
-retimed unless some segment is really above a limit, and segments before ``start`` (already
-executed when a driver joins a trajectory mid-way) are never changed. Poses, joints and gripper
+retimed unless some segment is really above a limit. Poses, joints and gripper
 commands are kept; only the times change, and the plan's
 :class:`~shared.robot.feasibility.Retiming` keeps the old ones, so that a retarget can find "the
 same moment" on the demonstrated time axis (:func:`to_source_time`, :func:`from_source_time`).
@@ -35,21 +34,20 @@ Array = NDArray[np.float64]
 SPEED_FRACTION = 0.95
 
 
-def retime_plan(arm: ArmModel, plan: TrajectoryPlan, start: int = 0) -> TrajectoryPlan:
-    """``plan`` with its too-fast segments from sample ``start`` on stretched (module docstring).
+def retime_plan(arm: ArmModel, plan: TrajectoryPlan) -> TrajectoryPlan:
+    """``plan`` with its too-fast segments stretched (module docstring).
 
-    Returns ``plan`` itself when no segment from ``start`` on exceeds a limit. The new plan's
+    Returns ``plan`` itself when no segment exceeds a limit. The new plan's
     report is assessed again on the new times and carries the :class:`Retiming`; reach is IK's
     verdict and is kept as it was.
     """
     report = plan.report
-    if not any(i >= start for i in report.too_fast):
+    if not report.too_fast:
         return plan
     joints = plan.joints
     dt = np.diff(joints.times)
     step = np.abs(np.diff(joints.q, axis=0))
     need = np.max(step / (arm.limits.velocity * SPEED_FRACTION), axis=1)
-    need[:start] = 0.0
     times = joints.times[0] + np.concatenate(([0.0], np.cumsum(np.maximum(dt, need))))
     new_joints = JointTrajectory(times, joints.q, joints.gripper)
     measured = assess(
@@ -78,8 +76,20 @@ def to_source_time(plan: TrajectoryPlan, tau: float) -> float:
 
 
 def from_source_time(plan: TrajectoryPlan, tau: float) -> float:
-    """The progress [s] on ``plan`` of given-timing time ``tau`` (identity if not retimed)."""
+    """The progress [s] on ``plan`` of given-timing time ``tau`` (identity if not retimed).
+
+    Samples may share a given time (an instant jump that retiming gave a duration); ``tau`` on
+    such a time maps to the *first* of them, so that playback does not skip the stretched
+    segments (``np.interp`` would return the last).
+    """
     retiming = plan.report.retiming
     if retiming is None:
         return tau
-    return float(np.interp(tau, retiming.source_times, retiming.times))
+    source, times = retiming.source_times, retiming.times
+    i = int(np.searchsorted(source, tau, side="left"))
+    if i >= source.size:
+        return float(times[-1])
+    if i == 0 or source[i] == tau:
+        return float(times[i])
+    w = (tau - source[i - 1]) / (source[i] - source[i - 1])
+    return float(times[i - 1] + w * (times[i] - times[i - 1]))

@@ -160,6 +160,43 @@ def test_a_retarget_of_a_retimed_trajectory_joins_at_the_same_sample(backend: st
     assert pos <= POS_TOL and ang <= ANG_TOL
 
 
+def test_a_retarget_inside_a_stretched_segment_keeps_the_progress_and_the_limits(
+    backend: str,
+) -> None:
+    times = np.concatenate((T[:41], T[40] + (T[41:] - T[40]) / 8.0))
+    driver, clock = _driver(backend)
+    first = driver.execute(ToolTrajectory(times, POSES)).retiming
+    assert first is not None
+    # 70 % of the way through the stretched segment 60 → 61: the nearest sample is 61, but the
+    # arm still has the rest of segment 60 to play.
+    tau = float(first.times[60] + 0.7 * (first.times[61] - first.times[60]))
+    clock.advance(tau)
+    assert driver.state().progress == pytest.approx(tau)
+    shifted = POSES.copy()
+    shifted[:, 1] += 0.002
+    report = driver.execute(ToolTrajectory(times, shifted))
+    second = report.retiming
+    assert second is not None
+    # Same timing, nearly the same joints: the progress continues where it was (the retimed
+    # clock), not at the given time of that moment (~0.45 s earlier).
+    assert driver.state().progress == pytest.approx(tau, abs=0.01)
+    assert second.factors[60] > 1.0  # the segment the arm is in was retimed too
+    assert np.max(report.speeds[60:] / report.velocity_limits) <= 0.95 + 1e-9
+
+
+def test_samples_at_one_time_are_played_from_the_first(backend: str) -> None:
+    # Two samples with one time stamp and different poses: an instant jump, which retiming gives
+    # a duration; playback must start at the first sample, not skip to the second.
+    times = np.concatenate(([0.0], T[1:]))
+    times[1] = 0.0
+    driver, _clock = _driver(backend)
+    report = driver.execute(ToolTrajectory(times, POSES))
+    assert report.retiming is not None and report.retiming.factors[0] == np.inf
+    assert "of no duration given" in report.summary()
+    state = driver.state()
+    assert state.progress == 0.0 and state.sample_index == 0
+
+
 def test_stop_freezes_the_arm(backend: str) -> None:
     driver, clock = connected_driver(backend, ARM, Q[0])
     driver.execute(TRAJECTORY)

@@ -43,13 +43,15 @@ def test_only_the_too_fast_segments_get_longer_and_just_enough() -> None:
     assert retimed.report.feasible
 
 
-def test_segments_before_the_join_are_never_changed() -> None:
-    times = T / 10.0  # everything too fast
-    retimed = retime_plan(ARM, _plan(times), start=40)
+def test_repeated_given_times_map_to_the_first_of_their_samples() -> None:
+    times = T.copy()
+    times[1:4] = 0.0  # four samples at t = 0, the arm moving between them
+    retimed = retime_plan(ARM, _plan(times))
     retiming = retimed.report.retiming
-    assert retiming is not None
-    assert np.all(retiming.factors[:40] == 1.0) and np.all(retiming.factors[40:] > 1.0)
-    assert not retimed.report.feasible_from(0) and retimed.report.feasible_from(40)
+    assert retiming is not None and np.all(np.isinf(retiming.factors[:3]))
+    assert from_source_time(retimed, 0.0) == retimed.joints.times[0] == 0.0
+    assert retimed.joints.times[3] > 0.0
+    assert from_source_time(retimed, float(times[10])) == retimed.joints.times[10]
 
 
 def test_time_maps_go_back_and_forth() -> None:
