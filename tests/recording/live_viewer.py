@@ -10,6 +10,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from recording_readback import entity_paths
 from service_procs import wait_until
 
 from shared.recording.recorder import viewer_listening, viewer_url
@@ -43,3 +44,15 @@ def headless_viewer(port: int, save: Path) -> Iterator[None]:
         except subprocess.TimeoutExpired:
             os.killpg(server.pid, signal.SIGKILL)
             server.wait(10.0)
+
+
+def received_entities(save: Path) -> set[str]:
+    """The entities in the server's file so far; empty while it has not written a whole frame.
+
+    The server writes as it receives: a read can meet a frame cut in the middle, which rerun
+    reports as a RuntimeError ("payload exceeds file size"), or no file yet.
+    """
+    try:
+        return entity_paths(save) if save.exists() else set()
+    except (OSError, ValueError, RuntimeError):
+        return set()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 import rerun as rr
-from live_viewer import headless_viewer
+from live_viewer import headless_viewer, received_entities
 from recording_readback import entity_paths, has_blueprint, recording_ids
 from rerun.sinks import is_recording_enabled
 from service_procs import wait_until
@@ -112,13 +112,6 @@ def test_bad_names_are_refused(tmp_path: Path) -> None:
         open_recording("engine", "../elsewhere", tmp_path)
 
 
-def _has_entity(path: Path, entity: str) -> bool:
-    try:
-        return path.exists() and entity in entity_paths(path)
-    except (OSError, ValueError):  # the server is still writing the file
-        return False
-
-
 def test_live_viewer_receives_the_recording(tmp_path: Path) -> None:
     # A headless rerun server plays the viewer and saves what it receives.
     port = _free_port()
@@ -128,4 +121,4 @@ def test_live_viewer_receives_the_recording(tmp_path: Path) -> None:
         with open_recording("engine", new_run_id(), tmp_path, viewer=f"127.0.0.1:{port}") as rec:
             rec.log("engine/live", rr.Points3D([[1.0, 2.0, 3.0]]))
         assert time.monotonic() - t0 < 3.0
-        wait_until(lambda: _has_entity(received, "engine/live"), 5.0, "the live entity", 0.05)
+        wait_until(lambda: "engine/live" in received_entities(received), 5.0, "the entity", 0.05)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from live_viewer import headless_viewer
+from live_viewer import headless_viewer, received_entities
 from recording_readback import entity_paths, recording_ids, rows
 from service_procs import REPO, free_port, wait_until
 
@@ -119,13 +119,6 @@ def _small_manifest(path: Path) -> Path:
     return path
 
 
-def _has_demonstration(path: Path) -> bool:
-    try:
-        return paths.ENGINE_DEMONSTRATION in entity_paths(path)
-    except (OSError, ValueError):  # the server is still writing the file
-        return False
-
-
 def _run_launcher(run_id: str, recordings: Path, viewer_port: int, tmp_path: Path) -> str:
     """Run the launcher with a small manifest until it is up, Ctrl-C it; its whole output."""
     argv = [
@@ -163,7 +156,11 @@ def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -
     with headless_viewer(port, live):
         out = _run_launcher(run_id, recordings, port, tmp_path)
         # The live viewer got the run too (make up VIEWER=...).
-        wait_until(lambda: _has_demonstration(live), 10.0, "the live viewer's copy")
+        wait_until(
+            lambda: paths.ENGINE_DEMONSTRATION in received_entities(live),
+            10.0,
+            "the live viewer's copy",
+        )
     assert f"run {run_id}: recording to {recordings / run_id}/" in out
     assert "engine (simulate mode)" in out  # --engine-mode reached the engine
     path = recordings / run_id / "engine.rrd"
