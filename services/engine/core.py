@@ -71,6 +71,7 @@ class SceneOutcome:
     seq: int | None = None
     warning: str | None = None  # applied, but something is odd (missing references)
     error: str | None = None  # refused; the previous scene stays
+    kind: str | None = None  # the refusal's kind, as counted in ``errors``
 
 
 @dataclass
@@ -200,7 +201,7 @@ class EngineCore:
 
     def _refuse(self, kind: str, message: str) -> SceneOutcome:
         self.count(kind)
-        return SceneOutcome(False, error=message)
+        return SceneOutcome(False, error=message, kind=kind)
 
     # -- work --------------------------------------------------------------------------------
 

@@ -252,7 +252,11 @@ class EngineService:
             )
 
     def _log_scene(self, outcome: SceneOutcome) -> None:
-        if outcome.error is not None:
+        if outcome.kind == "no_demonstration":
+            # The normal state until something is loaded (make up's camera starts first).
+            message = f"scene waits: {outcome.error} (pbd engine load NAME)"
+            self._throttle.warn("scene-error", message, logging.INFO)
+        elif outcome.error is not None:
             self._throttle.warn("scene-error", f"scene refused: {outcome.error}")
         elif outcome.warning is not None:
             self._throttle.warn("scene-warning", outcome.warning)

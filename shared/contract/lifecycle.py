@@ -67,9 +67,10 @@ class Throttle:
         self.period_s = period_s
         self._last: dict[str, float] = {}
 
-    def warn(self, kind: str, message: str) -> None:
-        """Log ``message`` unless a warning of ``kind`` went out less than ``period_s`` ago."""
+    def warn(self, kind: str, message: str, level: int = logging.WARNING) -> None:
+        """Log ``message`` (at ``level``) unless one of ``kind`` went out less than ``period_s``
+        ago."""
         now = time.monotonic()
         if now - self._last.get(kind, -float("inf")) >= self.period_s:
             self._last[kind] = now
-            self.logger.warning("%s", message)
+            self.logger.log(level, "%s", message)

@@ -64,7 +64,9 @@ def test_states_from_idle_to_converged_and_the_samples_follow_the_cup(demo: Demo
 def test_refused_inputs_are_counted_and_the_previous_scene_stays(demo: Demonstration) -> None:
     core = EngineCore()
     scene = moved_scene(demo, "cup", MOVED_CUP, 120.0, seq=1)
-    assert core.handle_scene(encode(scene)).error == "no demonstration loaded; scene ignored"
+    early = core.handle_scene(encode(scene))
+    assert early.error == "no demonstration loaded; scene ignored"
+    assert early.kind == "no_demonstration"
     core.load(demonstration_to_msg(demo, version=1))
     assert core.handle_scene(encode(scene)).applied
     bad = core.handle_scene(b"\x93not a scene")
