@@ -324,6 +324,7 @@ class EngineCore:
             source_time=lo.scene.source_time,
             publish_time=now,
             gripper=sim.demonstration.gripper,
+            obstacles=lo.scene.obstacles,
         )
 
     def current_scene(self) -> SceneUpdate | None:

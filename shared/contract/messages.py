@@ -171,10 +171,13 @@ class AdaptedTrajectory:
     source_time: float  # [s] SceneUpdate.source_time it answers
     publish_time: float  # [s] Unix time the engine published it
     gripper: Array | None = None  # (n,) as in the demonstration
+    # The scene's obstacles it was adapted around: the robot keeps the whole arm clear of them.
+    obstacles: tuple[ReferenceEntry, ...] = ()
 
     def __post_init__(self) -> None:
         _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
         _trajectory(self, self.times, self.poses, self.gripper)
+        _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
         _set(self, "iteration", f.integer(self.iteration, "iteration"))
         _set(self, "energy", f.real(self.energy, "energy", minimum=0.0))
         _set(self, "residual", f.real(self.residual, "residual", minimum=0.0))

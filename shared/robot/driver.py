@@ -81,7 +81,7 @@ class DriverConfig:
         retime: slow down the segments whose joints would exceed their velocity limits at the
             given timing, and execute the rest as timed (:mod:`shared.robot.retime`).
         strict: without ``retime``, refuse trajectories whose joints would exceed their velocity
-            limits (reach is always enforced).
+            limits (reach and collisions with the trajectory's obstacles are always enforced).
     """
 
     arm: ArmModel | None = None
@@ -132,8 +132,9 @@ class RobotDriver(Protocol):
         """Start (or retarget to) ``trajectory``; returns its feasibility report.
 
         Raises :class:`~shared.robot.errors.InfeasibleTrajectory` (with the report) and keeps
-        the current motion when a sample still to be executed is out of reach (or too fast,
-        for a driver that neither retimes nor accepts that). A driver that slows the trajectory
+        the current motion when a sample still to be executed is out of reach or brings the
+        arm into one of the trajectory's obstacles (or is too fast, for a driver that neither
+        retimes nor accepts that). A driver that slows the trajectory
         down says so in the report's ``retiming``.
         """
         ...

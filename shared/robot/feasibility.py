@@ -1,6 +1,6 @@
 """Whether a solved joint trajectory can be executed as demonstrated.
 
-Three checks per trajectory, each reported with sample indices and never hidden by clipping:
+Four checks per trajectory, each reported with sample indices and never hidden by clipping:
 
 - reach: samples whose tool pose IK could not reach (position or orientation error above the
   tolerance of :class:`~shared.robot.ik.IKOptions`);
@@ -8,7 +8,9 @@ Three checks per trajectory, each reported with sample indices and never hidden 
   legal, but the arm has no room left there and IK may have bent elsewhere to get around it;
 - speed: joint speeds at the demonstrated timing, by finite differences over the sample times,
   against the velocity limits. ``time_scale`` is how many times slower the trajectory would have
-  to run for every joint to stay within its limit.
+  to run for every joint to stay within its limit;
+- collisions: samples where some collision body of the arm comes closer than a margin to one of
+  the trajectory's obstacles (:mod:`.collision`; only when it has obstacles).
 """
 
 from __future__ import annotations
@@ -19,12 +21,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .arm import ArmModel
+from .collision import Clearances
 from .trajectory import JointTrajectory
 
 Array = NDArray[np.float64]
 
 #: A joint this close to a position limit [rad] counts as at the limit.
 DEFAULT_LIMIT_MARGIN = 1e-3
+#: An arm body closer than this to an obstacle [m] counts as a collision: the bodies are simple
+#: shapes, the obstacle its bounding sphere, and a real arm tracks its joints with some error.
+COLLISION_MARGIN = 0.01
+COLLISION_MARGIN_MM = COLLISION_MARGIN * 1e3
 
 
 def joint_speeds(times: Array, q: Array) -> Array:
@@ -102,6 +109,8 @@ class FeasibilityReport:
         too_fast: indices i of the segments (sample i to i+1) with a joint above its limit.
         retiming: how the timing was changed before these speeds were measured (None: the
             trajectory's own timing; :mod:`shared.robot.retime`).
+        clearances: per sample, the closest pair of arm body and obstacle (None: no obstacles).
+        collisions: indices of the samples closer than the collision margin to an obstacle.
     """
 
     position_errors: Array
@@ -113,6 +122,8 @@ class FeasibilityReport:
     velocity_limits: Array
     too_fast: tuple[int, ...]
     retiming: Retiming | None = None
+    clearances: Clearances | None = None
+    collisions: tuple[int, ...] = ()
 
     @property
     def n(self) -> int:
@@ -140,13 +151,18 @@ class FeasibilityReport:
 
     @property
     def feasible(self) -> bool:
-        """Every sample reached and every joint within its velocity limit."""
+        """Every sample reached, clear of the obstacles, every joint within its velocity limit."""
         return self.feasible_from(0)
 
     def feasible_from(self, start: int) -> bool:
         """Feasible from sample ``start`` on (a driver joining a trajectory mid-way)."""
+        return self.safe_from(start) and not any(i >= start for i in self.too_fast)
+
+    def safe_from(self, start: int) -> bool:
+        """From sample ``start`` on, every sample reached and clear of the obstacles (what a
+        driver enforces even when it executes too-fast trajectories as they are)."""
         return not any(i >= start for i in self.unreachable) and not any(
-            i >= start for i in self.too_fast
+            i >= start for i in self.collisions
         )
 
     def summary(self, start: int = 0) -> str:
@@ -160,6 +176,15 @@ class FeasibilityReport:
                 f"{len(bad_reach)} unreachable (first {bad_reach[0]}, worst error "
                 f"{self.position_errors[worst] * 1e3:.1f} mm at sample {worst})"
             )
+        bad_collision = [i for i in self.collisions if i >= start]
+        if bad_collision and self.clearances is not None:
+            worst = bad_collision[int(np.argmin(self.clearances.distance[bad_collision]))]
+            parts.append(
+                f"the arm comes within {COLLISION_MARGIN_MM:g} mm of an obstacle at "
+                f"{len(bad_collision)} samples (first {bad_collision[0]}; closest "
+                f"{self.clearances.distance[worst] * 1e3:.1f} mm at sample {worst}: "
+                f"{self.clearances.body[worst]} and {self.clearances.obstacle[worst]!r})"
+            )
         if bad_speed:
             parts.append(
                 f"joints too fast on {len(bad_speed)} segments (first {bad_speed[0]}): run "
@@ -169,7 +194,7 @@ class FeasibilityReport:
             parts.append(self.retiming.summary())
         if self.at_limit:
             parts.append(f"{len(self.at_limit)} samples at a joint limit")
-        if not bad_reach and not bad_speed:
+        if not bad_reach and not bad_speed and not bad_collision:
             parts.append("feasible")
         return "; ".join(parts)
 
@@ -182,8 +207,10 @@ def assess(
     position_tolerance: float,
     orientation_tolerance: float,
     limit_margin: float = DEFAULT_LIMIT_MARGIN,
+    clearances: Clearances | None = None,
 ) -> FeasibilityReport:
-    """The feasibility report of ``joints`` given the IK errors of its samples."""
+    """The feasibility report of ``joints`` given the IK errors of its samples (and, with
+    obstacles, the clearances of its samples)."""
     lo, hi = arm.limits.lower, arm.limits.upper
     unreachable = np.flatnonzero(
         (position_errors > position_tolerance) | (orientation_errors > orientation_tolerance)
@@ -200,4 +227,8 @@ def assess(
         speeds=speeds,
         velocity_limits=arm.limits.velocity.copy(),
         too_fast=tuple(int(i) for i in too_fast),
+        clearances=clearances,
+        collisions=()
+        if clearances is None
+        else tuple(int(i) for i in np.flatnonzero(clearances.distance < COLLISION_MARGIN)),
     )

@@ -153,11 +153,7 @@ class PlaybackDriver(ABC):
             with self._lock:
                 self._planning -= 1
         report = plan.report
-        feasible = (
-            report.feasible_from(join)
-            if self.config.strict
-            else (not any(i >= join for i in report.unreachable))
-        )
+        feasible = report.feasible_from(join) if self.config.strict else report.safe_from(join)
         if not feasible:
             raise InfeasibleTrajectory(report, join)
         with self._lock:

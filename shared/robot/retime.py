@@ -24,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .arm import ArmModel
-from .feasibility import Retiming, assess
-from .trajectory import JointTrajectory, ToolTrajectory
+from .feasibility import Retiming, joint_speeds
+from .trajectory import JointTrajectory
 from .trajectory_ik import TrajectoryPlan
 
 Array = NDArray[np.float64]
@@ -37,9 +37,9 @@ SPEED_FRACTION = 0.95
 def retime_plan(arm: ArmModel, plan: TrajectoryPlan) -> TrajectoryPlan:
     """``plan`` with its too-fast segments stretched (module docstring).
 
-    Returns ``plan`` itself when no segment exceeds a limit. The new plan's
-    report is assessed again on the new times and carries the :class:`Retiming`; reach is IK's
-    verdict and is kept as it was.
+    Returns ``plan`` itself when no segment exceeds a limit. The new plan's report has the
+    speeds of the new times and carries the :class:`Retiming`; reach, joint limits and
+    clearances do not depend on the timing and are kept.
     """
     report = plan.report
     if not report.too_fast:
@@ -50,20 +50,15 @@ def retime_plan(arm: ArmModel, plan: TrajectoryPlan) -> TrajectoryPlan:
     need = np.max(step / (arm.limits.velocity * SPEED_FRACTION), axis=1)
     times = joints.times[0] + np.concatenate(([0.0], np.cumsum(np.maximum(dt, need))))
     new_joints = JointTrajectory(times, joints.q, joints.gripper)
-    measured = assess(
-        arm,
-        new_joints,
-        report.position_errors,
-        report.orientation_errors,
-        position_tolerance=np.inf,
-        orientation_tolerance=np.inf,
-    )
+    # Only the speeds change with the timing; reach, limits and clearances stay as assessed.
+    speeds = joint_speeds(times, joints.q)
     new_report = replace(
-        measured,
-        unreachable=report.unreachable,
+        report,
+        speeds=speeds,
+        too_fast=tuple(int(i) for i in np.flatnonzero(np.any(speeds > arm.limits.velocity, 1))),
         retiming=Retiming(source_times=joints.times.copy(), times=times),
     )
-    tool = ToolTrajectory(times, plan.tool.poses, plan.tool.gripper)
+    tool = replace(plan.tool, times=times)
     return replace(plan, tool=tool, joints=new_joints, report=new_report)
 
 

@@ -21,6 +21,27 @@ from .errors import InvalidTrajectory
 Array = NDArray[np.float64]
 
 
+@dataclass(frozen=True, eq=False)
+class Sphere:
+    """An obstacle for the whole arm (:mod:`.collision`): ``center`` (3,) [m] in the robot base
+    frame, ``radius`` [m] ≥ 0."""
+
+    name: str
+    center: Array
+    radius: float
+
+    def __post_init__(self) -> None:
+        center = np.asarray(self.center, dtype=np.float64).reshape(-1)
+        if center.shape != (3,) or not np.all(np.isfinite(center)):
+            raise InvalidTrajectory(f"obstacle {self.name!r}: center must be 3 finite numbers")
+        if not (np.isfinite(self.radius) and self.radius >= 0.0):
+            raise InvalidTrajectory(
+                f"obstacle {self.name!r}: radius must be ≥ 0, got {self.radius!r}"
+            )
+        object.__setattr__(self, "center", center)
+        object.__setattr__(self, "radius", float(self.radius))
+
+
 class HasToolTrajectory(Protocol):
     """Anything with ``times``, ``poses``, ``gripper``: a Demonstration, an AdaptedTrajectory."""
 
@@ -59,11 +80,13 @@ def _gripper(gripper: ArrayLike | None, n: int, what: str) -> Array | None:
 
 @dataclass(frozen=True, eq=False)
 class ToolTrajectory:
-    """Tool poses in time: ``times`` (n,) [s], ``poses`` (n, 7), ``gripper`` (n,) [m] or None."""
+    """Tool poses in time: ``times`` (n,) [s], ``poses`` (n, 7), ``gripper`` (n,) [m] or None,
+    and the ``obstacles`` the whole arm must keep clear of (:mod:`.collision`)."""
 
     times: Array
     poses: Array
     gripper: Array | None = None
+    obstacles: tuple[Sphere, ...] = ()
 
     def __post_init__(self) -> None:
         poses = check_pose(self.poses, "tool trajectory", InvalidTrajectory)
@@ -73,6 +96,7 @@ class ToolTrajectory:
         object.__setattr__(self, "poses", poses)
         object.__setattr__(self, "times", _times(self.times, n, "tool trajectory"))
         object.__setattr__(self, "gripper", _gripper(self.gripper, n, "tool trajectory"))
+        object.__setattr__(self, "obstacles", tuple(self.obstacles))
 
     @property
     def n(self) -> int:
@@ -86,8 +110,15 @@ class ToolTrajectory:
 
     @staticmethod
     def of(source: HasToolTrajectory) -> ToolTrajectory:
-        """The tool trajectory of a Demonstration, an AdaptedTrajectory message, or the like."""
-        return ToolTrajectory(source.times, source.poses, source.gripper)
+        """The tool trajectory of a Demonstration, an AdaptedTrajectory message, or the like;
+        the bounding spheres of its ``obstacles`` (``id``, ``pose``, ``radius``), if it has any."""
+        obstacles = tuple(
+            o
+            if isinstance(o, Sphere)
+            else Sphere(str(o.id), np.asarray(o.pose, dtype=np.float64)[:3], float(o.radius))
+            for o in getattr(source, "obstacles", ())
+        )
+        return ToolTrajectory(source.times, source.poses, source.gripper, obstacles)
 
 
 @dataclass(frozen=True, eq=False)

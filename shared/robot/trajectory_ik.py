@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm import ArmModel
+from .collision import ArmCollision
 from .errors import InvalidTrajectory
 from .feasibility import DEFAULT_LIMIT_MARGIN, FeasibilityReport, assess
 from .ik import IKOptions, solve_pose
@@ -101,6 +102,9 @@ def solve_trajectory(
             if res.reached:
                 last_good = res.q
     joints = JointTrajectory(trajectory.times, q, trajectory.gripper)
+    clearances = (
+        ArmCollision(arm, trajectory.obstacles).clearances(q) if trajectory.obstacles else None
+    )
     report = assess(
         arm,
         joints,
@@ -109,5 +113,6 @@ def solve_trajectory(
         opts.position_tolerance,
         opts.orientation_tolerance,
         limit_margin,
+        clearances,
     )
     return TrajectoryPlan(trajectory, joints, report, start_index, iterations)

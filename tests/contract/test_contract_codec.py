@@ -6,6 +6,7 @@ import dataclasses
 import re
 from typing import Any
 
+import msgpack
 import numpy as np
 import pytest
 
@@ -98,6 +99,7 @@ EXAMPLES: list[Any] = [
         T0,
         T0 + 0.1,
         gripper=GRIPPER,
+        obstacles=(BOWL,),
     ),
     EngineStatus("adapting", 17, 0.5, False, T0, demo_name="pour", errors={"decode": 2}),
     EngineStatus("idle", 0, 0.0, False, T0),
@@ -158,6 +160,15 @@ def test_round_trip(msg: Any) -> None:
     back = decode(payload, type(msg))
     assert_same(msg, back)
     assert encode(back) == payload  # deterministic bytes: safe to compare or hash
+
+
+def test_an_adapted_trajectory_without_obstacles_decodes_with_none() -> None:
+    # Older engines do not send the field: it is optional, and empty when absent.
+    traj = next(m for m in EXAMPLES if isinstance(m, AdaptedTrajectory))
+    top = msgpack.unpackb(encode(traj), raw=False)  # arrays stay msgpack ExtType values
+    del top["body"]["obstacles"]
+    back = decode(msgpack.packb(top, use_bin_type=True), AdaptedTrajectory)
+    assert back.obstacles == () and back.demo_name == "pour"
 
 
 def test_numpy_scalars_become_plain_numbers() -> None:

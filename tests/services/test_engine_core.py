@@ -127,6 +127,17 @@ def test_solve_mode_reaches_the_equilibrium_in_one_advance(demo: Demonstration) 
     assert target_error(demo, "cup", scene.references[0].pose, traj.poses) <= 1e-3
 
 
+def test_the_trajectory_names_the_obstacles_it_was_adapted_around(demo: Demonstration) -> None:
+    core = loaded(demo, "solve")
+    box = ReferenceEntry("box", np.array([0.2, 0.5, 0.3, 0.0, 0.0, 0.0, 1.0]), 0.05)
+    scene = moved_scene(demo, "cup", MOVED_CUP, 0.0, seq=1)
+    core.handle_scene(encode(SceneUpdate(scene.references, scene.source_time, 1, obstacles=(box,))))
+    core.advance(10.0)
+    traj = core.trajectory(1.0)
+    assert traj is not None and [o.id for o in traj.obstacles] == ["box"]
+    np.testing.assert_array_equal(traj.obstacles[0].pose, box.pose)
+
+
 def test_solve_mode_is_refused_with_the_papers_cubic_law() -> None:
     with pytest.raises(InvalidParameters, match="mode 'solve'"):
         EngineCore(EngineParams(law="paper"), "solve")

@@ -1,0 +1,81 @@
+"""Clearance of the whole arm from obstacles (shared/robot/collision.py) and what drivers do."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from robot_testkit import connected_driver, smooth_joints
+
+from shared.robot import InfeasibleTrajectory, ToolTrajectory, load_arm
+from shared.robot.collision import ArmCollision
+from shared.robot.trajectory import Sphere
+
+ARM = load_arm()
+T, Q = smooth_joints(41, 1.0)
+POSES = ARM.fk_many(Q)
+
+
+def _frame_position(q: np.ndarray, frame: str) -> np.ndarray:
+    model = ARM._model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    return np.array(data.oMf[model.getFrameId(frame)].translation)
+
+
+def test_the_distance_to_a_sphere_beside_the_base_is_the_gap_between_the_shapes() -> None:
+    # The base is a cylinder of radius 0.1 m from z = 0 to 0.11 m; the links above it are
+    # thinner and higher, so a sphere at (0.3, 0, 0.05) is closest to the base.
+    sphere = Sphere("ball", np.array([0.3, 0.0, 0.05]), 0.05)
+    found = ArmCollision(ARM, [sphere]).clearances(ARM.home())
+    assert found.distance[0] == pytest.approx(0.3 - 0.1 - 0.05, abs=1e-6)
+    assert found.body == ("lwr_base_0",) and found.obstacle == ("ball",)
+
+
+def test_a_sphere_on_the_elbow_collides_and_the_straight_arm_clears_it() -> None:
+    elbow = _frame_position(Q[20], "lwr_link_4")
+    found = ArmCollision(ARM, [Sphere("box", elbow, 0.05)]).clearances(
+        np.vstack((Q[20], ARM.home()))
+    )
+    assert found.distance[0] <= 0.0 and found.body[0].startswith("lwr_link_")
+    # Straight up, the arm runs along the z axis, 0.27 m from the sphere's centre; at the
+    # sphere's height it is link 3, a cylinder of radius 0.065 m.
+    radial = float(np.hypot(elbow[0], elbow[1]))
+    assert found.body[1] == "lwr_link_3_0"
+    assert found.distance[1] == pytest.approx(radial - 0.065 - 0.05, abs=1e-6)
+
+
+def test_a_driver_refuses_a_trajectory_whose_arm_hits_an_obstacle(backend: str) -> None:
+    elbow = _frame_position(Q[20], "lwr_link_4")
+    blocked = ToolTrajectory(T, POSES, obstacles=(Sphere("box", elbow, 0.05),))
+    driver, _ = connected_driver(backend, ARM, Q[0])
+    with pytest.raises(InfeasibleTrajectory, match="the arm comes within 10 mm of an obstacle"):
+        driver.execute(blocked)
+    # The same motion with the obstacle out of the way is executed, its clearance reported.
+    clear = ToolTrajectory(T, POSES, obstacles=(Sphere("box", np.array([-0.8, -0.8, 0.1]), 0.05),))
+    report = driver.execute(clear)
+    assert report.feasible and report.collisions == ()
+    assert report.clearances is not None and np.all(report.clearances.distance > 0.3)
+
+
+def test_tool_trajectories_take_the_obstacles_of_an_engine_message() -> None:
+    class Entry:
+        def __init__(self, name: str, x: float) -> None:
+            self.id, self.pose, self.radius = name, np.array([x, 0, 0.2, 0, 0, 0, 1.0]), 0.04
+
+    class Message:
+        times, poses, gripper = T, POSES, None
+        obstacles = (Entry("a", 0.5), Entry("b", 0.6))
+
+    traj = ToolTrajectory.of(Message())
+    assert [(s.name, s.center[0], s.radius) for s in traj.obstacles] == [
+        ("a", 0.5, 0.04),
+        ("b", 0.6, 0.04),
+    ]
+    assert ToolTrajectory.of(traj).obstacles == traj.obstacles  # spheres pass as they are
+
+
+@pytest.fixture(params=["sim", "mock"])
+def backend(request: pytest.FixtureRequest) -> str:
+    name: str = request.param
+    return name
