@@ -1,0 +1,79 @@
+"""A scene obstacle in the way of the arm (not of the tool) stops the execution, over real Zenoh.
+
+Hub, demostore, engine (solve mode) and the robot service (sim backend) run as real processes.
+The engine adapts the example to a scene with an obstacle placed on the arm's elbow, far from
+the tool's path, so the trajectory itself hardly changes; the robot receives the obstacle with
+the trajectory and refuses to execute it, naming the obstacle.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from engine_stack import (
+    TOPICS,
+    Collector,
+    example,
+    moved_scene,
+    publish_scene,
+    running_stack,
+    start,
+    store_and_load,
+)
+from service_procs import START_TIMEOUT_S
+
+from shared.cli.main import main as pbd
+from shared.cli.robot import robot_state
+from shared.contract.messages import ReferenceEntry, SceneUpdate
+from shared.contract.session import wait_for_token
+from shared.robot import ToolTrajectory, load_arm, solve_trajectory
+
+MOVED_CUP = (0.55, -0.08, 0.045)  # [m]
+RADIUS = 0.04  # [m] the obstacle's bounding sphere
+
+
+def test_an_obstacle_on_the_elbow_is_refused_by_the_robot(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    demo = example()
+    arm = load_arm()
+    with running_stack(tmp_path, ["--mode", "solve"]) as stack:
+        robot = start("services.robot", ["--connect", stack.endpoint], tmp_path / "robot.log")
+        stack.services["robot"] = robot
+        session, hub = stack.session, ["--connect", stack.endpoint]
+        wait_for_token(session, TOPICS.alive("robot"), START_TIMEOUT_S)
+        store_and_load(session, demo)
+        collector = Collector(session)
+        try:
+            scene = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1)
+            publish_scene(session, scene)
+            free = collector.converged(1)
+            # Where the robot's IK puts the elbow halfway (same solver, same start joints).
+            q_now = robot_state(session, TOPICS, 5.0).joint_positions
+            plan = solve_trajectory(arm, ToolTrajectory.of(free), q_now)
+            model = arm._model
+            data = model.createData()
+            pin.framesForwardKinematics(model, data, plan.joints.q[free.poses.shape[0] // 2])
+            elbow = np.array(data.oMf[model.getFrameId("lwr_link_4")].translation)
+            gap = np.min(np.linalg.norm(free.poses[:, :3] - elbow, axis=1))
+            assert gap > 2.0 * RADIUS  # out of the tool's way: only the arm meets it
+
+            box = ReferenceEntry("box", np.concatenate((elbow, [0.0, 0.0, 0.0, 1.0])), RADIUS)
+            publish_scene(
+                session, SceneUpdate(scene.references, scene.source_time, 2, obstacles=(box,))
+            )
+            blocked = collector.converged(2)
+            assert [o.id for o in blocked.obstacles] == ["box"]
+            capsys.readouterr()
+            assert pbd(["robot", "execute", *hub]) == 1
+            err = capsys.readouterr().err
+            assert "robot refused" in err and "comes within 10 mm of an obstacle" in err
+            assert "'box'" in err
+        except BaseException:
+            print(stack.logs())
+            raise
+        finally:
+            collector.close()
