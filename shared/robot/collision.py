@@ -78,6 +78,11 @@ class ArmCollision:
         self._geometry_data = pin.GeometryData(geometry)
         self._pairs = [(p.first, p.second - n_bodies) for p in geometry.collisionPairs]
 
+    def distance(self, q: Array) -> float:
+        """The smallest arm-obstacle distance [m] at one joint vector ``q`` [rad]."""
+        pin.computeDistances(self._model, self._data, self._geometry, self._geometry_data, q)
+        return float(min(r.min_distance for r in self._geometry_data.distanceResults))
+
     def clearances(self, q: ArrayLike) -> Clearances:
         """The closest arm-obstacle pair at every row of ``q`` (n, joints) [rad]."""
         qs = np.atleast_2d(np.asarray(q, dtype=np.float64))

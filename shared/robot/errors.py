@@ -50,7 +50,7 @@ class UnknownBackend(DriverError):
 
 
 class InfeasibleTrajectory(DriverError):
-    """A trajectory refused by a driver: samples out of reach or joints too fast.
+    """A trajectory refused by a driver: samples out of reach or in an obstacle, joints too fast.
 
     The full :class:`~shared.robot.feasibility.FeasibilityReport` is in ``report``; the robot
     keeps doing what it did before the refused command.

@@ -19,10 +19,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .arm import ArmModel
+from .avoid import avoid
 from .collision import ArmCollision
 from .errors import InvalidTrajectory
 from .feasibility import DEFAULT_LIMIT_MARGIN, FeasibilityReport, assess
-from .ik import IKOptions, solve_pose
+from .ik import IKOptions, IKResult, solve_pose
 from .trajectory import JointTrajectory, ToolTrajectory
 
 Array = NDArray[np.float64]
@@ -74,8 +75,19 @@ def solve_trajectory(
     p_err = np.zeros(n)
     r_err = np.zeros(n)
     iterations = 0
+    # With obstacles, every solution is swung clear of them by the arm's redundancy (.avoid).
+    collision = ArmCollision(arm, trajectory.obstacles) if trajectory.obstacles else None
+
+    def clear(result: IKResult, i: int) -> IKResult:
+        if collision is None:
+            return result
+        return avoid(arm, collision, result, trajectory.poses[i], opts)
+
     # The start sample: warm from the arm's joints, with the full restart budget if that fails.
-    first = solve_pose(arm, trajectory.poses[start_index], q_start, opts, restarts=opts.restarts)
+    first = clear(
+        solve_pose(arm, trajectory.poses[start_index], q_start, opts, restarts=opts.restarts),
+        start_index,
+    )
     q[start_index], p_err[start_index], r_err[start_index] = (
         first.q,
         first.position_error,
@@ -86,14 +98,17 @@ def solve_trajectory(
         last_good = first.q
         for i in order:
             # A seed per sample keeps restarts reproducible and independent of the order.
-            res = solve_pose(
-                arm,
-                trajectory.poses[i],
-                last_good,
-                opts,
-                restarts=restarts,
-                seed=opts.seed + i,
-                validate=False,
+            res = clear(
+                solve_pose(
+                    arm,
+                    trajectory.poses[i],
+                    last_good,
+                    opts,
+                    restarts=restarts,
+                    seed=opts.seed + i,
+                    validate=False,
+                ),
+                i,
             )
             q[i], p_err[i], r_err[i] = res.q, res.position_error, res.orientation_error
             iterations += res.iterations
@@ -102,9 +117,7 @@ def solve_trajectory(
             if res.reached:
                 last_good = res.q
     joints = JointTrajectory(trajectory.times, q, trajectory.gripper)
-    clearances = (
-        ArmCollision(arm, trajectory.obstacles).clearances(q) if trajectory.obstacles else None
-    )
+    clearances = None if collision is None else collision.clearances(q)
     report = assess(
         arm,
         joints,

@@ -8,6 +8,7 @@ import pytest
 from robot_testkit import connected_driver, smooth_joints
 
 from shared.robot import InfeasibleTrajectory, ToolTrajectory, load_arm
+from shared.robot.avoid import CLEARANCE_GOAL
 from shared.robot.collision import ArmCollision
 from shared.robot.trajectory import Sphere
 
@@ -45,15 +46,33 @@ def test_a_sphere_on_the_elbow_collides_and_the_straight_arm_clears_it() -> None
     assert found.distance[1] == pytest.approx(radial - 0.065 - 0.05, abs=1e-6)
 
 
-def test_a_driver_refuses_a_trajectory_whose_arm_hits_an_obstacle(backend: str) -> None:
+def test_the_elbow_swings_clear_of_an_obstacle_and_the_tool_keeps_its_path(backend: str) -> None:
     elbow = _frame_position(Q[20], "lwr_link_4")
     blocked = ToolTrajectory(T, POSES, obstacles=(Sphere("box", elbow, 0.05),))
     driver, _ = connected_driver(backend, ARM, Q[0])
-    with pytest.raises(InfeasibleTrajectory, match="the arm comes within 10 mm of an obstacle"):
-        driver.execute(blocked)
-    # The same motion with the obstacle out of the way is executed, its clearance reported.
-    clear = ToolTrajectory(T, POSES, obstacles=(Sphere("box", np.array([-0.8, -0.8, 0.1]), 0.05),))
-    report = driver.execute(clear)
+    report = driver.execute(blocked)
+    assert report.feasible and report.collisions == ()
+    assert report.clearances is not None
+    assert np.min(report.clearances.distance) >= CLEARANCE_GOAL - 1e-9
+    assert np.max(report.position_errors) <= 1e-6  # the tool still follows every pose
+    # It is the redundancy that did it: the joints left the obstacle-free solution.
+    plan = driver.plan  # type: ignore[attr-defined]
+    assert np.max(np.abs(plan.joints.q[20] - Q[20])) > 0.2
+
+
+def test_an_obstacle_the_arm_cannot_swing_away_from_is_refused(backend: str) -> None:
+    # Touching the base, which no joint moves: every sample collides.
+    base = Sphere("post", np.array([0.13, 0.0, 0.05]), 0.05)
+    driver, _ = connected_driver(backend, ARM, Q[0])
+    with pytest.raises(
+        InfeasibleTrajectory, match="the arm comes within 10 mm of an obstacle"
+    ) as e:
+        driver.execute(ToolTrajectory(T, POSES, obstacles=(base,)))
+    assert "lwr_base_0 and 'post'" in str(e.value)
+    assert e.value.report.collisions == tuple(range(T.size))
+    # Far away, it is no matter: executed, with its clearance reported.
+    far = Sphere("post", np.array([-0.8, -0.8, 0.1]), 0.05)
+    report = driver.execute(ToolTrajectory(T, POSES, obstacles=(far,)))
     assert report.feasible and report.collisions == ()
     assert report.clearances is not None and np.all(report.clearances.distance > 0.3)
 

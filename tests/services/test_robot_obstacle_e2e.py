@@ -1,9 +1,10 @@
-"""A scene obstacle in the way of the arm (not of the tool) stops the execution, over real Zenoh.
+"""Scene obstacles in the way of the arm (not of the tool), over real Zenoh.
 
 Hub, demostore, engine (solve mode) and the robot service (sim backend) run as real processes.
-The engine adapts the example to a scene with an obstacle placed on the arm's elbow, far from
-the tool's path, so the trajectory itself hardly changes; the robot receives the obstacle with
-the trajectory and refuses to execute it, naming the obstacle.
+The engine adapts the example to a scene with an obstacle on the arm's elbow, far from the tool's
+path, so the trajectory itself hardly changes; the robot receives the obstacle with the
+trajectory, swings the elbow clear of it and executes. An obstacle touching the arm's base,
+which no joint can move away from, makes the robot refuse, naming it.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ MOVED_CUP = (0.55, -0.08, 0.045)  # [m]
 RADIUS = 0.04  # [m] the obstacle's bounding sphere
 
 
-def test_an_obstacle_on_the_elbow_is_refused_by_the_robot(
+def test_the_arm_swings_clear_of_an_obstacle_or_refuses_one_it_cannot_clear(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     demo = example()
@@ -65,13 +66,22 @@ def test_an_obstacle_on_the_elbow_is_refused_by_the_robot(
             publish_scene(
                 session, SceneUpdate(scene.references, scene.source_time, 2, obstacles=(box,))
             )
-            blocked = collector.converged(2)
-            assert [o.id for o in blocked.obstacles] == ["box"]
+            dodged = collector.converged(2)
+            assert [o.id for o in dodged.obstacles] == ["box"]
+            assert pbd(["robot", "execute", *hub]) == 0, stack.logs()
+            end = robot_state(session, TOPICS, 5.0)
+            assert np.linalg.norm(end.tool_pose[:3] - dodged.poses[-1, :3]) <= 1e-4
+
+            post = ReferenceEntry("post", np.array([0.13, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0]), 0.05)
+            publish_scene(
+                session, SceneUpdate(scene.references, scene.source_time, 3, obstacles=(post,))
+            )
+            collector.converged(3)
             capsys.readouterr()
             assert pbd(["robot", "execute", *hub]) == 1
             err = capsys.readouterr().err
             assert "robot refused" in err and "comes within 10 mm of an obstacle" in err
-            assert "'box'" in err
+            assert "lwr_base_0 and 'post'" in err
         except BaseException:
             print(stack.logs())
             raise
