@@ -1,4 +1,5 @@
-"""Benchmark of the robot library: IK of a 1,000-sample trajectory, and cold single-pose solves.
+"""Benchmark of the robot library: IK of a 1,000-sample trajectory, cold single-pose solves, and
+the same trajectory with an obstacle on the elbow (clearance check and avoidance).
 
 ``run()`` returns plain numbers (for ``make bench`` and ``docs/robot.md``); ``python -m
 shared.robot.bench`` prints them. The trajectory is the forward kinematics of a smooth joint
@@ -13,11 +14,14 @@ import math
 import time
 
 import numpy as np
+import pinocchio as pin
 from numpy.typing import NDArray
 
 from .arm import ArmModel, load_arm
+from .collision import ArmCollision
+from .feasibility import COLLISION_MARGIN
 from .ik import solve_pose
-from .trajectory import ToolTrajectory
+from .trajectory import Sphere, ToolTrajectory
 from .trajectory_ik import solve_trajectory
 
 Array = NDArray[np.float64]
@@ -76,10 +80,36 @@ def bench_cold(arm: ArmModel, n: int = 200, seed: int = 1) -> dict[str, float]:
     }
 
 
+def bench_avoidance(arm: ArmModel, n: int = 1000) -> dict[str, float]:
+    """The same trajectory with a 5 cm obstacle on the elbow at its middle sample: IK with the
+    clearance check and the self-motion avoidance (:mod:`.avoid`), against IK without them."""
+    t, q = smooth_joint_path(arm, n)
+    model, data = arm._model, arm._model.createData()  # the package's Pinocchio model
+    pin.framesForwardKinematics(model, data, q[n // 2])
+    elbow = np.array(data.oMf[model.getFrameId("lwr_link_4")].translation)
+    poses = arm.fk_many(q)
+    free = ArmCollision(arm, [Sphere("elbow", elbow, 0.05)]).clearances(q).distance
+    trajectory = ToolTrajectory(t, poses, obstacles=(Sphere("elbow", elbow, 0.05),))
+    start = time.perf_counter()
+    plan = solve_trajectory(arm, trajectory)
+    seconds = time.perf_counter() - start
+    report = plan.report
+    assert report.clearances is not None
+    return {
+        "avoid_samples": float(n),
+        "avoid_colliding_without": float(np.count_nonzero(free < COLLISION_MARGIN)),
+        "avoid_seconds": seconds,
+        "avoid_collisions_left": float(len(report.collisions)),
+        "avoid_min_clearance_mm": 1e3 * float(report.clearances.distance.min()),
+        "avoid_max_position_error_mm": 1e3 * float(report.position_errors.max()),
+        "avoid_time_scale": report.time_scale,
+    }
+
+
 def run() -> dict[str, float]:
     """Both benchmarks on the bundled arm, as one flat dict of numbers."""
     arm = load_arm()
-    return {**bench_trajectory(arm), **bench_cold(arm)}
+    return {**bench_trajectory(arm), **bench_cold(arm), **bench_avoidance(arm)}
 
 
 if __name__ == "__main__":
