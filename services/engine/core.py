@@ -6,8 +6,6 @@ raised, because one bad message on the network must never stop the engine:
 
 - ``decode``: a scene payload that is not a valid ``SceneUpdate``;
 - ``no_demonstration``: a scene arrived before any demonstration was loaded;
-- ``unknown_reference``: a scene names a reference the demonstration does not know (refused,
-  the previous scene stays);
 - ``invalid_scene``: the engine cannot apply the scene for another reason;
 - ``missing_reference``: a scene lacks some of the demonstration's references (applied; those
   keep their demonstrated poses);
@@ -22,6 +20,12 @@ the trajectory being executed is no start to re-plan from. When the resting arm 
 :data:`START_TOLERANCE_M` or :data:`START_TOLERANCE_RAD` from the start in use (it finished a
 motion, or was guided), the current scene is applied again from the new pose. Without any robot
 state the demonstrated start is kept, as before there was a robot.
+
+Objects the demonstration does not know. A scene reference whose id is not one of the loaded
+demonstration's is an *obstacle* (III-B: "every reference in the scene which was not linked to
+the particle due to the demonstration"): it joins the scene's ``obstacles``, repels the
+trajectory, travels with the trajectory to the robot, and the scene is applied with a note
+saying so. So a camera that sees a marked box the task never used makes the task avoid it.
 
 Modes: ``simulate`` steps the RK4 simulation (III-D) a little at a time, online; ``solve`` jumps
 to the equilibrium with Newton's method after each scene change (linear law only), then rests.
@@ -49,7 +53,7 @@ from shared.contract.messages import (
     SceneUpdate,
 )
 from shared.engine.equilibrium import solve_equilibrium
-from shared.engine.errors import EngineError, InvalidParameters, UnknownReference
+from shared.engine.errors import EngineError, InvalidParameters
 from shared.engine.params import EngineParams
 from shared.engine.pose import quat_angle
 from shared.engine.simulation import ParticleSimulation
@@ -72,6 +76,7 @@ class SceneOutcome:
     warning: str | None = None  # applied, but something is odd (missing references)
     error: str | None = None  # refused; the previous scene stays
     kind: str | None = None  # the refusal's kind, as counted in ``errors``
+    note: str | None = None  # applied, and worth a line in the log (objects taken as obstacles)
 
 
 @dataclass
@@ -85,6 +90,11 @@ class _Loaded:
     solve_pending: bool = False
     exhausted: bool = False  # max_steps ran out before convergence
     loaded_at: float = field(default_factory=time.time)
+
+    @property
+    def reference_ids(self) -> frozenset[str]:
+        """The ids of the demonstration's references."""
+        return frozenset(r.id for r in self.msg.references)
 
 
 class EngineCore:
@@ -138,10 +148,15 @@ class EngineCore:
         loaded = self._loaded
         if loaded is None:
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
+        msg, strangers = _unknown_as_obstacles(msg, loaded.reference_ids)
+        note = (
+            f"scene {msg.seq}: {', '.join(map(repr, strangers))} not in the demonstration "
+            f"{loaded.msg.name!r}: obstacles"
+            if strangers
+            else None
+        )
         try:
             self._apply(loaded, msg, self._start_for(loaded, msg))
-        except UnknownReference as exc:
-            return self._refuse("unknown_reference", f"scene {msg.seq}: {exc}")
         except EngineError as exc:
             return self._refuse("invalid_scene", f"scene {msg.seq}: {exc}")
         self.scenes_applied += 1
@@ -153,8 +168,9 @@ class EngineCore:
                 msg.seq,
                 warning=f"scene {msg.seq}: no {', '.join(map(repr, missing))}; "
                 "keeping the demonstrated poses",
+                note=note,
             )
-        return SceneOutcome(True, msg.seq)
+        return SceneOutcome(True, msg.seq, note=note)
 
     def handle_robot_state(self, payload: bytes) -> SceneOutcome | None:
         """Keep the robot's newest tool pose; if the arm rests away from the start in use and the
@@ -343,3 +359,17 @@ def start_moved(start: Array, pose: Array) -> bool:
     """Whether ``pose`` is farther than the start tolerances (metres, radians) from ``start``."""
     far = float(np.linalg.norm(pose[:3] - start[:3])) > START_TOLERANCE_M
     return far or float(quat_angle(start[3:], pose[3:])) > START_TOLERANCE_RAD
+
+
+def _unknown_as_obstacles(
+    msg: SceneUpdate, known: frozenset[str]
+) -> tuple[SceneUpdate, tuple[str, ...]]:
+    """``msg`` with its references unknown to the demonstration moved to its obstacles, and
+    their ids (module docstring, "Objects the demonstration does not know")."""
+    strangers = tuple(r for r in msg.references if r.id not in known)
+    if not strangers:
+        return msg, ()
+    kept = tuple(r for r in msg.references if r.id in known)
+    return replace(msg, references=kept, obstacles=msg.obstacles + strangers), tuple(
+        r.id for r in strangers
+    )

@@ -260,6 +260,8 @@ class EngineService:
             self._throttle.warn("scene-error", f"scene refused: {outcome.error}")
         elif outcome.warning is not None:
             self._throttle.warn("scene-warning", outcome.warning)
+        if outcome.note is not None:
+            self._throttle.warn("scene-note", outcome.note, logging.INFO)
 
     # -- the control worker ------------------------------------------------------------------
 

@@ -89,12 +89,13 @@ def _publish(session: zenoh.Session, topics: Topics, msg: SceneUpdate, timeout_s
 
 def _show(current: SceneUpdate) -> None:
     print(f"scene {current.seq}:")
-    for ref in current.references:
+    rows = [(r, "") for r in current.references] + [(o, "  (obstacle)") for o in current.obstacles]
+    for ref, role in rows:
         x, y, z = (float(v) for v in ref.pose[:3])
         rpy = Rotation.from_quat(ref.pose[3:]).as_euler("xyz", degrees=True)
         print(
             f"  {ref.id:<12} xyz ({x:.4f}, {y:.4f}, {z:.4f}) m  "
-            f"rpy ({rpy[0]:.1f}, {rpy[1]:.1f}, {rpy[2]:.1f}) deg  radius {ref.radius} m"
+            f"rpy ({rpy[0]:.1f}, {rpy[1]:.1f}, {rpy[2]:.1f}) deg  radius {ref.radius} m{role}"
         )
 
 

@@ -44,7 +44,8 @@ def world(session: zenoh.Session, topics: Topics, timeout_s: float) -> SceneUpda
 
 def _error(engine: SceneUpdate, want: ReferenceEntry) -> tuple[float, float]:
     """Distance [m] and angle [rad] of the engine's pose of ``want.id`` from ``want``."""
-    got = next((r for r in engine.references if r.id == want.id), None)
+    # An object the demonstration does not know is in the engine's obstacles.
+    got = next((r for r in (*engine.references, *engine.obstacles) if r.id == want.id), None)
     if got is None:
         return math.inf, math.inf
     dot = min(1.0, abs(float(np.dot(got.pose[3:], want.pose[3:]))))
@@ -60,11 +61,12 @@ def place(
 ) -> tuple[SceneUpdate, float, float]:
     """Place ``refs`` in the simulated world and wait until the engine's scene follows.
 
-    ``engine`` is the engine's scene before the move: every placed reference must be in it
-    (the engine ignores others). Returns the engine's new scene and the worst distance [m] and
-    angle [rad] between a perceived and a requested pose.
+    ``engine`` is the engine's scene before the move: every placed object must be in it, as a
+    reference or as an obstacle (an object the demonstration does not know). Returns the
+    engine's new scene and the worst distance [m] and angle [rad] between a perceived and a
+    requested pose.
     """
-    known = [r.id for r in engine.references]
+    known = [r.id for r in (*engine.references, *engine.obstacles)]
     for ref in refs:
         if ref.id not in known:
             raise UsageError(f"{ref.id!r} is not in the engine's scene (known: {', '.join(known)})")

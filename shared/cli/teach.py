@@ -1,10 +1,12 @@
 """``pbd teach start NAME [--scene FILE] | stop``: kinesthetic teaching with the robot service.
 
-``start`` takes the scene's references at that moment (the engine's current scene, or a
-``pbd.scene/1`` file) and tells the robot service to record its own tool-pose stream (joints,
-tool pose, gripper at the state rate). Move the arm meanwhile: by hand on a real arm, with
-``pbd guide PATH.csv`` in simulation. ``stop`` ends the recording, stores it in the demostore as
-a new version of NAME and prints that version; ``pbd engine load NAME`` then adapts it.
+``start`` takes the scene's objects at that moment (the engine's current scene, its references
+and its obstacles alike: every object seen is a reference of the new demonstration; or a
+``pbd.scene/1`` file's references) and tells the robot service to record its own tool-pose
+stream (joints, tool pose, gripper at the state rate). Move the arm meanwhile: by hand on a
+real arm, with ``pbd guide PATH.csv`` in simulation. ``stop`` ends the recording, stores it in
+the demostore as a new version of NAME and prints that version; ``pbd engine load NAME`` then
+adapts it.
 """
 
 from __future__ import annotations
@@ -46,7 +48,9 @@ def _references(args: argparse.Namespace, scene: SceneUpdate | None) -> TeachSta
         refs = tuple(reference_to_entry(r) for r in read_scene(args.scene).references.values())
     else:
         assert scene is not None
-        refs = scene.references
+        # The engine's obstacles include the objects the *loaded* demonstration does not know;
+        # for the new one they are references like the others.
+        refs = (*scene.references, *scene.obstacles)
     return TeachStart(args.name, refs, time.time())
 
 

@@ -193,7 +193,7 @@ class EngineStatus:
 
     ``state`` is one of ``"idle"`` (no demonstration), ``"ready"`` (loaded, no scene),
     ``"adapting"``, ``"converged"`` or ``"error"``; ``errors`` counts refused inputs by kind
-    (e.g. ``{"decode": 2, "unknown_reference": 1}``). ``scenes_received`` counts the scene updates
+    (e.g. ``{"decode": 2, "missing_reference": 1}``). ``scenes_received`` counts the scene updates
     that arrived and ``scenes_applied`` those the engine adapted to: latest wins, so a burst of
     updates is applied only in part, the newest one always.
     """

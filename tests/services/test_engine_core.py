@@ -71,13 +71,35 @@ def test_refused_inputs_are_counted_and_the_previous_scene_stays(demo: Demonstra
     assert core.handle_scene(encode(scene)).applied
     bad = core.handle_scene(b"\x93not a scene")
     assert not bad.applied and bad.error is not None and "msgpack" in bad.error
-    mug = ReferenceEntry("mug", np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]), 0.05)
-    unknown = core.handle_scene(encode(SceneUpdate((mug,), 1.0, 2)))
-    assert unknown.error is not None and "'mug' is not in the demonstration" in unknown.error
-    assert core.errors == {"no_demonstration": 1, "decode": 1, "unknown_reference": 1}
+    assert core.errors == {"no_demonstration": 1, "decode": 1}
     current = core.current_scene()
     assert current is not None and current.seq == 1  # the refused ones changed nothing
-    assert core.scenes_received == 4 and core.scenes_applied == 1
+    assert core.scenes_received == 3 and core.scenes_applied == 1
+
+
+def test_an_object_the_demonstration_does_not_know_is_an_obstacle(demo: Demonstration) -> None:
+    core = loaded(demo, "solve")
+    scene = moved_scene(demo, "cup", MOVED_CUP, 0.0, seq=1)
+    core.handle_scene(encode(scene))
+    core.advance(10.0)
+    free = core.trajectory(1.0)
+    assert free is not None
+    # A mug right on the adapted path, as a camera would report it: one more reference.
+    on_path = free.poses[free.poses.shape[0] // 3, :3] + [0.0, 0.0, 0.01]
+    mug = ReferenceEntry("mug", np.concatenate((on_path, [0.0, 0.0, 0.0, 1.0])), 0.04)
+    outcome = core.handle_scene(encode(SceneUpdate((*scene.references, mug), 2.0, 2)))
+    assert outcome.applied and outcome.error is None and outcome.warning is None
+    assert outcome.note == "scene 2: 'mug' not in the demonstration 'pick_place': obstacles"
+    current = core.current_scene()
+    assert current is not None
+    assert [r.id for r in current.obstacles] == ["mug"]
+    assert "mug" not in [r.id for r in current.references]
+    core.advance(10.0)
+    bent = core.trajectory(3.0)
+    assert bent is not None and [o.id for o in bent.obstacles] == ["mug"]
+    # It repels: no sample is left inside the mug's bounding sphere.
+    assert np.min(np.linalg.norm(bent.poses[:, :3] - on_path, axis=1)) > mug.radius
+    assert core.errors == {}
 
 
 def test_a_missing_reference_warns_and_keeps_its_demonstrated_pose(demo: Demonstration) -> None:

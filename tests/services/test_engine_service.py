@@ -89,24 +89,32 @@ def test_a_moved_cup_gives_a_converged_trajectory_on_it(stack: Stack, collector:
 def test_bad_scenes_are_counted_and_the_engine_keeps_serving(
     stack: Stack, collector: Collector
 ) -> None:
-    mug = ReferenceEntry("mug", np.array([0.5, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0]), 0.04)
-    # One at a time: sent together, the second would supersede the first (latest wins).
-    for kind, payload in [
-        ("decode", b"\x93garbage"),
-        ("unknown_reference", encode(SceneUpdate((mug,), 1.0, 11))),
-    ]:
-        before = status(stack).errors.get(kind, 0)
-        publish(stack.session, [payload])
+    before = status(stack).errors.get("decode", 0)
+    publish(stack.session, [b"\x93garbage"])
 
-        def counted(c: Collector, kind: str = kind, before: int = before) -> EngineStatus | None:
-            hits = [s for s in c.statuses if s.errors.get(kind, 0) > before]
-            return hits[0] if hits else None
+    def counted(c: Collector) -> EngineStatus | None:
+        hits = [s for s in c.statuses if s.errors.get("decode", 0) > before]
+        return hits[0] if hits else None
 
-        after = collector.wait(counted, 10.0, f"a {kind} refusal in the status")
-        assert after.scene_seq == 10  # the refused scene replaced nothing
+    after = collector.wait(counted, 10.0, "a decode refusal in the status")
+    assert after.scene_seq == 10  # the refused scene replaced nothing
     assert stack.services["engine"].proc.poll() is None
     log = stack.services["engine"].log_text()
     assert "scene refused" in log and "Traceback" not in log
+
+
+def test_an_object_the_demonstration_does_not_know_becomes_an_obstacle(stack: Stack) -> None:
+    held = request(stack.session, TOPICS.engine_scene(), None, SceneUpdate, 5.0)
+    mug = ReferenceEntry("mug", np.array([0.5, 0.0, 0.1, 0.0, 0.0, 0.0, 1.0]), 0.04)
+    publish(stack.session, [encode(SceneUpdate((*held.references, mug), 1.0, 11))])
+
+    def applied() -> bool:
+        now = request(stack.session, TOPICS.engine_scene(), None, SceneUpdate, 5.0)
+        return now.seq == 11 and [o.id for o in now.obstacles] == ["mug"]
+
+    wait_until(applied, 10.0, "scene 11 with the mug as an obstacle")
+    log = stack.services["engine"].log_text
+    wait_until(lambda: "'mug' not in the demonstration" in log(), 5.0, "the engine's note")
 
 
 def test_a_burst_of_1000_updates_is_applied_in_part_and_the_last_one_wins(

@@ -63,7 +63,8 @@ def test_a_scene_is_published_on_change_only_and_on_request() -> None:
     rig = Rig(START)
     first = scenes(rig.step(10))
     assert len(first) == 1  # pixel noise stays inside the 1 mm / 0.5° deadband
-    assert {r.id: r.radius for r in first[0].references} == {"cup": 0.045, "tray": 0.06}
+    radii = {r.id: r.radius for r in first[0].references}
+    assert radii == {"cup": 0.045, "tray": 0.06, "box": 0.07}
     for ref in first[0].references:
         assert np.linalg.norm(ref.pose[:3] - START[ref.id][:3]) < 1e-3
     rig.core.request_scene()  # an engine reported "ready"
@@ -117,7 +118,7 @@ def test_the_world_refuses_unknown_objects_and_moves_nothing() -> None:
     world = SimWorld(CONFIG.references, START)
     cup = ReferenceEntry("cup", np.array([0.1, 0.1, 0.045, 0, 0, 0, 1.0]), 0.0)
     bad = SceneUpdate((cup, ReferenceEntry("mug", START["cup"], 0.0)), 1.0, 0)
-    with pytest.raises(UnknownObject, match=r"unknown object 'mug' .*cup, tray"):
+    with pytest.raises(UnknownObject, match=r"unknown object .mug. .*cup, tray, box"):
         world.place(bad)
     snapshot = world.snapshot()
     assert snapshot.seq == 0

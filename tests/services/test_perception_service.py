@@ -151,12 +151,14 @@ def test_published_poses_match_the_simulated_world(perception: Perception, watch
         lambda m: near(m, "cup", cup) and near(m, "tray", tray), after, "the placed scene"
     )
     radii = {r.id: r.radius for r in scene.references}
-    assert radii == {"cup": 0.045, "tray": 0.06}  # from the marker map
+    assert radii == {"cup": 0.045, "tray": 0.06, "box": 0.07}  # from the marker map
     assert scene.source_time <= time.time()
     wait_until(lambda: bool(watch.poses), 5.0, "reference poses")
     _, last = watch.poses[-1]
-    assert {o.id: o.seen for o in last.observations} == {"cup": True, "tray": True}
+    assert {o.id: o.seen for o in last.observations} == {"cup": True, "tray": True, "box": True}
     for obs in last.observations:
+        if obs.id == "box":
+            continue  # not placed here: it stays where the world file put it
         truth = cup if obs.id == "cup" else tray
         assert obs.pose is not None
         dist, angle = off(obs.pose, truth)

@@ -198,11 +198,11 @@ def test_perception_records_the_camera_frames_markers_and_the_adapted_trajectory
     # Images: at least one, at most one per 0.2 s (5 Hz) of the ≥ seq frames at 15 Hz.
     images = rows(path, paths.CAMERA_IMAGE, "EncodedImage:blob")
     assert 1 <= len(images.values) <= seq / 15.0 * 5.0 + 2, (len(images.values), seq)
-    # Markers: the two markers of the example, four corners each, in the image.
+    # Markers: the three markers of the simulated world (cup, tray, box), four corners each.
     markers = rows(path, paths.CAMERA_MARKERS, "Points2D:positions")
     assert len(markers.values) >= seq  # every processed frame
     corners = markers.array(-1).reshape(-1, 2)
-    assert corners.shape == (8, 2), corners
+    assert corners.shape == (12, 2), corners
     assert np.all((corners >= 0) & (corners < [camera.width, camera.height]))
     # The adapted trajectory projected once, exactly as perception's pixel maths gives.
     adapted = rows(path, paths.CAMERA_ADAPTED, "LineStrips2D:strips")
