@@ -2,7 +2,7 @@
 # each object of the marker map stands at start, in the robot base frame [m, xyzw] (here the
 # demonstrated scene of shared/examples/pick_place.json, and a box out of the way), and how the
 # simulated camera's images are degraded. `pbd scene move` moves these objects while the
-# simulation runs: `pbd scene move box --xyz 0.45 0.05 0.04` puts the box in the task's way.
+# simulation runs: `pbd scene move box --xyz 0.46 0.04 0.15` puts the box in the task's way.
 references:
   cup: [0.5, -0.15, 0.045, 0.0, 0.0, 0.25881904510252074, 0.9659258262890683]
   tray: [0.42, 0.22, 0.015, 0.0, 0.0, 0.0, 1.0]

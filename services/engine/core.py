@@ -148,6 +148,13 @@ class EngineCore:
         loaded = self._loaded
         if loaded is None:
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
+        both = {r.id for r in msg.references} & {o.id for o in msg.obstacles}
+        if both:
+            return self._refuse(
+                "invalid_scene",
+                f"scene {msg.seq}: {', '.join(map(repr, sorted(both)))} both a reference and an "
+                "obstacle",
+            )
         msg, strangers = _unknown_as_obstacles(msg, loaded.reference_ids)
         note = (
             f"scene {msg.seq}: {', '.join(map(repr, strangers))} not in the demonstration "

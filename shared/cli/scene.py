@@ -101,13 +101,14 @@ def _show(current: SceneUpdate) -> None:
 
 def _set(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
     scene = read_scene(args.scene)
-    known = [r.id for r in current.references]
+    # The engine's obstacles include the objects its demonstration does not know.
+    known = [r.id for r in (*current.references, *current.obstacles)]
     for index, ref_id in enumerate(scene.references):
         if ref_id not in known:
             raise FormatError(
                 args.scene, f"references[{index}].id", f"{ref_id!r} is not one of {known}"
             )
-    for ref_id in known:
+    for ref_id in (r.id for r in current.references):
         if ref_id not in scene.references:
             warn(f"{args.scene}: references: no {ref_id!r}; it keeps its demonstrated pose")
     return scene_to_msg(scene, time.time(), current.seq + 1)
@@ -115,22 +116,25 @@ def _set(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
 
 def _move(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
     refs = {r.id: r for r in current.references}
-    if args.ref not in refs:
-        raise UsageError(f"REF: {args.ref!r} is not in the scene (known: {', '.join(refs)})")
-    old = refs[args.ref]
+    obstacles = {o.id: o for o in current.obstacles}
+    if args.ref not in refs and args.ref not in obstacles:
+        known = ", ".join((*refs, *obstacles))
+        raise UsageError(f"REF: {args.ref!r} is not in the scene (known: {known})")
+    old = refs.get(args.ref) or obstacles[args.ref]
     if args.rpy is None:
         quat = old.pose[3:]
     else:
         quat = Rotation.from_euler("xyz", args.rpy, degrees=True).as_quat()
     if not np.all(np.isfinite(args.xyz)):
         raise UsageError("--xyz: numbers must be finite")
-    refs[args.ref] = ReferenceEntry(old.id, np.concatenate((args.xyz, quat)), old.radius)
+    moved = ReferenceEntry(old.id, np.concatenate((args.xyz, quat)), old.radius)
+    (refs if args.ref in refs else obstacles)[args.ref] = moved
     return SceneUpdate(
         references=tuple(refs.values()),
         source_time=time.time(),
         seq=current.seq + 1,
         robot_start=current.robot_start,
-        obstacles=current.obstacles,
+        obstacles=tuple(obstacles.values()),
     )
 
 

@@ -3,7 +3,8 @@
 A 7-joint arm reaching a 6-D tool pose has one degree of freedom left: the elbow can swing about
 the line from shoulder to wrist without moving the tool. Where an IK solution brings an arm body
 closer than :data:`CLEARANCE_GOAL` to an obstacle (:mod:`.collision`), this module moves the
-joints along that self-motion, up the gradient of the clearance:
+joints along that self-motion, up the gradient of the clearance (the trajectory solver uses it
+only for a trajectory that collides without it: swinging the elbow costs joint speed):
 
     Δq = N ∇d(q),   N = I − J⁺J   (J: the tool's 6×n Jacobian, J⁺ its pseudo-inverse),
 
@@ -14,7 +15,12 @@ longer increases the clearance (an obstacle on the shoulder or in the tool's own
 avoided like this), or after :data:`MAX_STEPS`; a result that lost the tool pose is discarded.
 
 Solving a trajectory sample by sample with warm starts (:mod:`.trajectory_ik`), the swung elbow
-is the start of the next sample, so the arm stays on the avoiding side along the way.
+is the start of the next sample, so the arm stays on the avoiding side along the way. The swing
+per sample is capped (:data:`MAX_STEPS` · :data:`STEP_RAD`): between two samples the driver
+interpolates the joints, and only the samples themselves are checked, so a large jump could
+carry the tool off its path or the arm through the obstacle in between. Clearing an obstacle
+therefore takes several samples of a densely sampled trajectory (a demonstration at 100 Hz), and
+on a sparse one what cannot be cleared within the cap stays a collision, which is refused.
 """
 
 from __future__ import annotations
@@ -31,8 +37,10 @@ Array = NDArray[np.float64]
 
 #: Where avoidance aims [m]: well beyond the feasibility report's collision margin (10 mm).
 CLEARANCE_GOAL = 0.03
-#: Null-space steps per sample at most.
-MAX_STEPS = 30
+#: Null-space steps per sample at most: with STEP_RAD, at most 0.05 rad of swing per sample.
+#: Measured (docs/robot.md): one step clears a densely sampled trajectory with the gentlest
+#: joint speeds (1,000 samples: 2.3× the limits where it swings, 4.5× with two steps).
+MAX_STEPS = 1
 #: Largest joint motion of one step [rad].
 STEP_RAD = 0.05
 #: Finite-difference step of the clearance gradient [rad].
@@ -63,7 +71,7 @@ def avoid(
     options: IKOptions,
 ) -> IKResult:
     """``solution`` (of tool pose ``target``) moved along the self-motion until no arm body is
-    within :data:`CLEARANCE_GOAL` of an obstacle, or as far as that goes (module docstring).
+    within :data:`CLEARANCE_GOAL` of an obstacle, or as far as one sample may (module docstring).
 
     Returns ``solution`` itself when it is clear already, unreached, or cannot be improved.
     """

@@ -36,7 +36,8 @@ class Clearances:
 
     Attributes:
         distance: (n,) smallest distance [m] between the arm and any obstacle; negative where
-            they overlap (coal's signed distance: about the overlap's depth for these shapes).
+            they overlap (coal's signed distance: the depth for shallow overlaps, more than the
+            depth for deep ones).
         body: (n,) name of the arm's collision body of that pair.
         obstacle: (n,) name of the obstacle of that pair.
     """

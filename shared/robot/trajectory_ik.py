@@ -71,15 +71,49 @@ def solve_trajectory(
     n = trajectory.n
     if not 0 <= start_index < n:
         raise InvalidTrajectory(f"start_index {start_index} is outside 0..{n - 1}")
+    if not trajectory.obstacles:
+        return _solve(arm, trajectory, q_start, start_index, opts, restarts, limit_margin, None)
+    # With obstacles: the plain solution if it is clear of them (swinging the elbow costs joint
+    # speed), else one swung clear by the arm's redundancy (.avoid), whichever collides less.
+    collision = ArmCollision(arm, trajectory.obstacles)
+    plain = _solve(arm, trajectory, q_start, start_index, opts, restarts, limit_margin, collision)
+    if not plain.report.collisions:
+        return plain
+    avoided = _solve(
+        arm,
+        trajectory,
+        q_start,
+        start_index,
+        opts,
+        restarts,
+        limit_margin,
+        collision,
+        avoid_too=True,
+    )
+    return avoided if len(avoided.report.collisions) < len(plain.report.collisions) else plain
+
+
+def _solve(
+    arm: ArmModel,
+    trajectory: ToolTrajectory,
+    q_start: ArrayLike | None,
+    start_index: int,
+    opts: IKOptions,
+    restarts: int,
+    limit_margin: float,
+    collision: ArmCollision | None,
+    avoid_too: bool = False,
+) -> TrajectoryPlan:
+    """:func:`solve_trajectory`'s work: with ``collision``, the clearances are measured, and with
+    ``avoid_too`` every solution near an obstacle is swung clear of it too."""
+    n = trajectory.n
     q = np.zeros((n, arm.n_joints))
     p_err = np.zeros(n)
     r_err = np.zeros(n)
     iterations = 0
-    # With obstacles, every solution is swung clear of them by the arm's redundancy (.avoid).
-    collision = ArmCollision(arm, trajectory.obstacles) if trajectory.obstacles else None
 
     def clear(result: IKResult, i: int) -> IKResult:
-        if collision is None:
+        if collision is None or not avoid_too:
             return result
         return avoid(arm, collision, result, trajectory.poses[i], opts)
 

@@ -8,8 +8,8 @@ import pytest
 from robot_testkit import connected_driver, smooth_joints
 
 from shared.robot import InfeasibleTrajectory, ToolTrajectory, load_arm
-from shared.robot.avoid import CLEARANCE_GOAL
 from shared.robot.collision import ArmCollision
+from shared.robot.feasibility import COLLISION_MARGIN
 from shared.robot.trajectory import Sphere
 
 ARM = load_arm()
@@ -47,17 +47,37 @@ def test_a_sphere_on_the_elbow_collides_and_the_straight_arm_clears_it() -> None
 
 
 def test_the_elbow_swings_clear_of_an_obstacle_and_the_tool_keeps_its_path(backend: str) -> None:
-    elbow = _frame_position(Q[20], "lwr_link_4")
-    blocked = ToolTrajectory(T, POSES, obstacles=(Sphere("box", elbow, 0.05),))
-    driver, _ = connected_driver(backend, ARM, Q[0])
-    report = driver.execute(blocked)
+    # A densely sampled motion (20 ms) whose elbow runs into a 3 cm sphere in its middle.
+    times, q = smooth_joints(401, 8.0)
+    poses = ARM.fk_many(q)
+    ball = Sphere("box", _frame_position(q[200], "lwr_link_4"), 0.03)
+    plain = ArmCollision(ARM, [ball]).clearances(q).distance
+    assert np.count_nonzero(plain < COLLISION_MARGIN) > 100 and plain[0] > COLLISION_MARGIN
+    driver, _ = connected_driver(backend, ARM, q[0])
+    report = driver.execute(ToolTrajectory(times, poses, obstacles=(ball,)))
     assert report.feasible and report.collisions == ()
     assert report.clearances is not None
-    assert np.min(report.clearances.distance) >= CLEARANCE_GOAL - 1e-9
+    assert np.min(report.clearances.distance) >= COLLISION_MARGIN
     assert np.max(report.position_errors) <= 1e-6  # the tool still follows every pose
-    # It is the redundancy that did it: the joints left the obstacle-free solution.
+    # It is the redundancy that did it: the joints left the obstacle-free solution, a little
+    # at a time (at most one null-space step per sample).
     plan = driver.plan  # type: ignore[attr-defined]
-    assert np.max(np.abs(plan.joints.q[20] - Q[20])) > 0.2
+    assert np.max(np.abs(plan.joints.q[200] - q[200])) > 0.2
+    assert np.max(np.abs(np.diff(plan.joints.q, axis=0))) < 0.1
+
+
+def test_a_safe_trajectory_is_not_swung(backend: str) -> None:
+    # 14 mm from the plain solution at its closest: safe, so nothing is changed.
+    driver, _ = connected_driver(backend, ARM, Q[0])
+    plain = driver.execute(ToolTrajectory(T, POSES)).speeds
+    near = np.array([0.0, -0.5, 0.4])  # off to the side of the motion
+    probe = ArmCollision(ARM, [Sphere("b", near, 0.01)]).clearances(Q).distance
+    radius = float(np.min(probe)) + 0.01 - 0.014  # grow it until it is 14 mm away
+    assert radius > 0.0
+    report = driver.execute(ToolTrajectory(T, POSES, obstacles=(Sphere("b", near, radius),)))
+    assert report.clearances is not None
+    assert np.min(report.clearances.distance) == pytest.approx(0.014, abs=1e-6)
+    np.testing.assert_allclose(report.speeds, plain, atol=1e-9)
 
 
 def test_an_obstacle_the_arm_cannot_swing_away_from_is_refused(backend: str) -> None:

@@ -1,8 +1,8 @@
 """Scene obstacles in the way of the arm (not of the tool), over real Zenoh.
 
 Hub, demostore, engine (solve mode) and the robot service (sim backend) run as real processes.
-The engine adapts the example to a scene with an obstacle on the arm's elbow, far from the tool's
-path, so the trajectory itself hardly changes; the robot receives the obstacle with the
+The engine adapts the example to a scene with an obstacle in the way of the arm's elbow, far from
+the tool's path, so the trajectory itself hardly changes; the robot receives the obstacle with the
 trajectory, swings the elbow clear of it and executes. An obstacle touching the arm's base,
 which no joint can move away from, makes the robot refuse, naming it.
 """
@@ -31,9 +31,11 @@ from shared.cli.robot import robot_state
 from shared.contract.messages import ReferenceEntry, SceneUpdate
 from shared.contract.session import wait_for_token
 from shared.robot import ToolTrajectory, load_arm, solve_trajectory
+from shared.robot.collision import ArmCollision
+from shared.robot.trajectory import Sphere
 
 MOVED_CUP = (0.55, -0.08, 0.045)  # [m]
-RADIUS = 0.04  # [m] the obstacle's bounding sphere
+RADIUS = 0.03  # [m] the obstacle's bounding sphere
 
 
 def test_the_arm_swings_clear_of_an_obstacle_or_refuses_one_it_cannot_clear(
@@ -52,17 +54,22 @@ def test_the_arm_swings_clear_of_an_obstacle_or_refuses_one_it_cannot_clear(
             scene = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1)
             publish_scene(session, scene)
             free = collector.converged(1)
-            # Where the robot's IK puts the elbow halfway (same solver, same start joints).
+            # Where the robot's IK puts the elbow late in the motion, and a ball just outside it
+            # there: clear of the arm at the start, in the elbow's way later (checked below).
             q_now = robot_state(session, TOPICS, 5.0).joint_positions
             plan = solve_trajectory(arm, ToolTrajectory.of(free), q_now)
             model = arm._model
             data = model.createData()
-            pin.framesForwardKinematics(model, data, plan.joints.q[free.poses.shape[0] // 2])
+            pin.framesForwardKinematics(model, data, plan.joints.q[free.poses.shape[0] * 5 // 6])
             elbow = np.array(data.oMf[model.getFrameId("lwr_link_4")].translation)
-            gap = np.min(np.linalg.norm(free.poses[:, :3] - elbow, axis=1))
+            outward = np.array([elbow[0], elbow[1], 0.0]) / np.hypot(elbow[0], elbow[1])
+            centre = elbow + 0.06 * outward
+            ball = ArmCollision(arm, [Sphere("box", centre, RADIUS)]).clearances(plan.joints.q)
+            assert ball.distance[0] > 0.03 and np.count_nonzero(ball.distance < 0.01) > 50
+            gap = np.min(np.linalg.norm(free.poses[:, :3] - centre, axis=1))
             assert gap > 2.0 * RADIUS  # out of the tool's way: only the arm meets it
 
-            box = ReferenceEntry("box", np.concatenate((elbow, [0.0, 0.0, 0.0, 1.0])), RADIUS)
+            box = ReferenceEntry("box", np.concatenate((centre, [0.0, 0.0, 0.0, 1.0])), RADIUS)
             publish_scene(
                 session, SceneUpdate(scene.references, scene.source_time, 2, obstacles=(box,))
             )
