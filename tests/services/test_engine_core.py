@@ -160,6 +160,19 @@ def test_the_trajectory_names_the_obstacles_it_was_adapted_around(demo: Demonstr
     np.testing.assert_array_equal(traj.obstacles[0].pose, box.pose)
 
 
+def test_an_id_both_reference_and_obstacle_is_refused_and_counted(demo: Demonstration) -> None:
+    core = loaded(demo, "solve")
+    box = ReferenceEntry("box", np.array([0.2, 0.5, 0.3, 0.0, 0.0, 0.0, 1.0]), 0.05)
+    scene = moved_scene(demo, "cup", MOVED_CUP, 0.0, seq=1)
+    both = SceneUpdate((*scene.references, box), 1.0, 1, obstacles=(box,))
+    outcome = core.handle_scene(encode(both))
+    assert not outcome.applied and outcome.kind == "invalid_scene"
+    assert outcome.error == "scene 1: 'box' both a reference and an obstacle"
+    assert core.errors == {"invalid_scene": 1}
+    current = core.current_scene()  # still the demonstrated scene (seq 0)
+    assert current is not None and current.seq == 0 and current.obstacles == ()
+
+
 def test_solve_mode_is_refused_with_the_papers_cubic_law() -> None:
     with pytest.raises(InvalidParameters, match="mode 'solve'"):
         EngineCore(EngineParams(law="paper"), "solve")
