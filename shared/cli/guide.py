@@ -92,9 +92,11 @@ def run(args: argparse.Namespace) -> int:
     with hub.connected(args) as (session, topics):
         status = request(session, topics.robot_guide(), path, RobotStatus, args.timeout)
         given = float(path.times[-1] - path.times[0])
+        # A path of one pose (--to-start) has no timing to slow down: the approach is the
+        # robot's own.
         slowed = (
             f", slowed down from {given:.2f} s for the joints' speed limits"
-            if status.duration is not None and status.duration > given + 1e-3
+            if given > 0.0 and status.duration is not None and status.duration > given + 1e-3
             else ""
         )
         print(f"guiding the arm along {path.name} ({status.duration or 0.0:.2f} s{slowed})")

@@ -22,7 +22,7 @@ from shared.contract.session import has_subscribers, request
 from shared.contract.topics import Topics
 
 from . import hub
-from .console import UsageError, warn
+from .console import UsageError, error
 from .registry import Command
 
 RENEW_S = 0.1  # [s] execute renewal period (the robot's watchdog is 0.5 s)
@@ -162,10 +162,11 @@ def _execute(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -
         )
         print(f"finished at {', '.join(f'{v:.4f}' for v in state.tool_pose[:3])} m{slowed}")
         return 0
+    # Not a bad command line (that is status 2): the robot said no, or stopped on its way.
     if sum(status.errors.values()) > refusals:
-        warn(f"robot refused: {status.error}")
+        error(f"robot refused: {status.error}")
     else:
-        warn(f"robot: {status.motion} before the end")
+        error(f"robot: {status.motion} before the end")
     return 1
 
 
