@@ -46,9 +46,8 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
-    options = {"law": args.law, "max_steps": args.max_steps}
     try:
-        params = EngineParams(**{k: v for k, v in options.items() if v is not None})
+        params = EngineParams.given(law=args.law, max_steps=args.max_steps)
     except InvalidParameters as exc:
         parser.error(str(exc))
     return EngineConfig(

@@ -7,7 +7,6 @@ The result is a ``pbd.demonstration/1`` document with ``stats`` (docs/formats.md
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from shared.engine.adapt import Method, adapt
@@ -30,42 +29,9 @@ from shared.formats import (
 
 from .console import UsageError, emit, warn
 from .registry import Command
+from .values import non_negative_float, positive_float, positive_int
 
 _DEFAULTS = EngineParams()
-
-
-def _number(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return value
-
-
-def _positive_float(text: str) -> float:
-    value = _number(text)
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    value = _number(text)
-    if value < 0.0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -89,13 +55,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--dmax",
-        type=_positive_float,
+        type=positive_float,
         metavar="M",
         help="link range d_max [m] (default: 2·s_max, twice the largest bounding-sphere diameter)",
     )
     parser.add_argument(
         "--dstart",
-        type=_positive_float,
+        type=positive_float,
         metavar="M",
         help="range [m] of the robot start's link to the first samples "
         f"(default: {_DEFAULTS.d_start})",
@@ -107,13 +73,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--max-steps",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help=f"step budget of the simulation (default: {_DEFAULTS.max_steps})",
     )
     parser.add_argument(
         "--eps",
-        type=_non_negative_float,
+        type=non_negative_float,
         metavar="E",
         help=f"stop when the kinetic energy is below E [J] (default: {_DEFAULTS.eps:g})",
     )
@@ -127,15 +93,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def _params(args: argparse.Namespace) -> EngineParams:
-    options = {
-        "d_max": args.dmax,
-        "d_start": args.dstart,
-        "law": args.law,
-        "max_steps": args.max_steps,
-        "eps": args.eps,
-    }
     try:
-        return EngineParams(**{k: v for k, v in options.items() if v is not None})
+        return EngineParams.given(
+            d_max=args.dmax,
+            d_start=args.dstart,
+            law=args.law,
+            max_steps=args.max_steps,
+            eps=args.eps,
+        )
     except InvalidParameters as exc:
         raise UsageError(f"parameters: {exc}") from exc
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 from pathlib import Path
 
 from shared.perception.calibration import calibrate_charuco, calibrate_chessboard
@@ -25,6 +24,7 @@ from shared.perception.sources import IMAGE_SUFFIXES, read_image
 
 from .console import UsageError, warn
 from .registry import Command
+from .values import length
 
 
 def _pattern(text: str) -> tuple[int, int]:
@@ -32,16 +32,6 @@ def _pattern(text: str) -> tuple[int, int]:
     if len(parts) != 2 or not all(p.isdigit() and int(p) >= 2 for p in parts):
         raise argparse.ArgumentTypeError(f"must be COLSxROWS (e.g. 9x6), got {text!r}")
     return int(parts[0]), int(parts[1])
-
-
-def _length(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value) or value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a length > 0 m, got {text!r}")
-    return value
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -54,11 +44,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     board.add_argument(
         "--charuco", type=_pattern, metavar="COLSxROWS", help="a ChArUco board: its squares"
     )
+    parser.add_argument("--square", required=True, type=length, metavar="M", help="square edge [m]")
     parser.add_argument(
-        "--square", required=True, type=_length, metavar="M", help="square edge [m]"
-    )
-    parser.add_argument(
-        "--marker", type=_length, metavar="M", help="with --charuco: marker edge [m]"
+        "--marker", type=length, metavar="M", help="with --charuco: marker edge [m]"
     )
     parser.add_argument(
         "--dictionary",

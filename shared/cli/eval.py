@@ -38,9 +38,9 @@ from shared.evaluation.progress import ProgressBar
 from shared.evaluation.protocol import Item, PairFilter, limit_per_group, pairs, run_protocol
 from shared.evaluation.report import write_report
 
-from .adapt import _positive_float, _positive_int
 from .console import UsageError, warn
 from .registry import Command
+from .values import positive_float, positive_int
 
 _VERSIONED = ("numpy", "scipy", "movement_primitives", "matplotlib")
 
@@ -73,17 +73,17 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
         help="only pairs whose demonstrations are in different groups (no self-pairs)",
     )
     parser.add_argument(
-        "--dmax", type=_positive_float, metavar="M", help="link range d_max [m] (engine, laplacian)"
+        "--dmax", type=positive_float, metavar="M", help="link range d_max [m] (engine, laplacian)"
     )
     parser.add_argument(
         "--dstart",
-        type=_positive_float,
+        type=positive_float,
         metavar="M",
         help="range [m] of the engine's link from the robot start to the first samples",
     )
     parser.add_argument(
         "--max-steps",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="step budget of the engine's simulation",
     )
@@ -104,7 +104,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--per-series",
         "--per-group",
         dest="per_series",
-        type=_positive_int,
+        type=positive_int,
         default=20,
         metavar="N",
         help="demonstrations per series (default: 20, as the paper)",
@@ -125,12 +125,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     rail.add_argument(
         "--per-group",
-        type=_positive_int,
+        type=positive_int,
         metavar="N",
         help="first N demonstrations of each object position (default: all)",
     )
     rail.add_argument(
-        "--users", type=_positive_int, nargs="+", metavar="U", help="only these users' files"
+        "--users", type=positive_int, nargs="+", metavar="U", help="only these users' files"
     )
     rail.add_argument(
         "--keep-repeats",
@@ -159,14 +159,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
     experiment2.add_argument(
         "--every",
-        type=_positive_int,
+        type=positive_int,
         default=10,
         metavar="K",
         help="with --record, log every K-th iteration (default: 10)",
     )
     experiment2.add_argument(
         "--samples",
-        type=_positive_int,
+        type=positive_int,
         default=300,
         metavar="N",
         help="samples of the T2/T4 demonstration, T3 has 4N/3 (default: 300; at least 60)",
@@ -210,8 +210,7 @@ def _rail_items(args: argparse.Namespace) -> list[Item]:
 def _methods(args: argparse.Namespace) -> list[Method]:
     engine_method = args.engine_method
     try:
-        options = {"d_max": args.dmax, "d_start": args.dstart, "max_steps": args.max_steps}
-        params = EngineParams(**{k: v for k, v in options.items() if v is not None})
+        params = EngineParams.given(d_max=args.dmax, d_start=args.dstart, max_steps=args.max_steps)
     except InvalidParameters as exc:
         raise UsageError(f"parameters: {exc}") from exc
     chosen = MethodOptions(engine_params=params, engine_method=engine_method, d_max=args.dmax)

@@ -22,12 +22,7 @@ from shared.perception.sources import ImageFolder, guess_kind, open_source
 
 from .console import UsageError, emit, warn
 from .registry import Command
-
-
-def _positive_int(text: str) -> int:
-    if not text.isdigit() or int(text) <= 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number > 0, got {text!r}")
-    return int(text)
+from .values import positive_int
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -50,7 +45,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--depth", metavar="DIR", help="with an image folder: depth images of the same names"
     )
-    parser.add_argument("--frames", type=_positive_int, metavar="N", help="stop after N frames")
+    parser.add_argument("--frames", type=positive_int, metavar="N", help="stop after N frames")
     output = parser.add_mutually_exclusive_group()
     output.add_argument(
         "--every-frame", action="store_true", help="one JSON record per frame (JSON Lines)"

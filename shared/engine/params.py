@@ -97,6 +97,12 @@ class EngineParams:
             if value < 0 or (value == 0 and f.name in ("dt", "d_max", "d_start", "max_steps")):
                 raise InvalidParameters(f"{f.name} must be positive, got {value!r}")
 
+    @classmethod
+    def given(cls, **options: object) -> EngineParams:
+        """The defaults with the ``options`` that are not None (command-line options left out
+        are None); raises :class:`InvalidParameters` like the constructor."""
+        return cls(**{k: v for k, v in options.items() if v is not None})  # type: ignore[arg-type]
+
     def with_(self, **changes: object) -> EngineParams:
         """A copy with some parameters changed (validated again)."""
         return replace(self, **changes)  # type: ignore[arg-type]
