@@ -19,7 +19,7 @@ import zenoh
 
 from shared.contract.codec import encode
 from shared.contract.messages import ErrorReply
-from shared.contract.session import load_config, open_unless_stopped
+from shared.contract.session import open_client
 from shared.contract.topics import DEFAULT_PREFIX, DEMOSTORE_OPS, Topics
 
 from .handlers import handle
@@ -125,15 +125,12 @@ def callback_for(worker: Worker, op: str, key: str) -> Callable[[zenoh.Query], N
 def run(config: DemostoreConfig, stop: threading.Event) -> None:
     """Serve the store over Zenoh until ``stop`` is set."""
     topics = Topics(config.prefix)
-    zconf = load_config(
-        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
-    )
     store = DemoStore(config.db, check_same_thread=False)  # used by the worker thread only
     worker = Worker(store, config.queue_size)
     worker.start()
     try:
         log.info("store %s open; waiting for the hub", config.db)
-        session = open_unless_stopped(zconf, stop)
+        session = open_client(config.connect, config.connect_timeout_s, stop)
         if session is None:
             return
         with session:

@@ -36,8 +36,7 @@ from shared.contract.messages import DemonstrationMsg, ErrorReply
 from shared.contract.session import (
     RemoteError,
     ServiceUnavailable,
-    load_config,
-    open_unless_stopped,
+    open_client,
     query,
     reply,
 )
@@ -311,11 +310,8 @@ class EngineService:
 def run(config: EngineConfig, stop: threading.Event) -> None:
     """Serve the engine over Zenoh until ``stop`` is set."""
     core = EngineCore(config.params, config.mode)
-    zconf = load_config(
-        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
-    )
     log.info("engine (%s mode) waiting for the hub", config.mode)
-    session = open_unless_stopped(zconf, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop)
     if session is None:
         return
     with session:

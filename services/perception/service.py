@@ -23,7 +23,7 @@ import zenoh
 from shared.contract.codec import DecodeError, decode, encode
 from shared.contract.lifecycle import Throttle
 from shared.contract.messages import AdaptedTrajectory, EngineStatus, ErrorReply, SceneUpdate
-from shared.contract.session import has_subscribers, load_config, open_unless_stopped, reply
+from shared.contract.session import has_subscribers, open_client, reply
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
 from shared.perception.sources import Frame, FrameSource
@@ -215,11 +215,8 @@ def run(
     world: SimWorld | None,
 ) -> None:
     """Serve perception over Zenoh until ``stop`` is set; ``source`` is already open."""
-    zconf = load_config(
-        "client", connect=list(config.connect), connect_timeout_s=config.connect_timeout_s
-    )
     log.info("perception (%s) waiting for the hub", spec)
-    session = open_unless_stopped(zconf, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop)
     if session is None:
         return
     with session:

@@ -7,7 +7,7 @@ import threading
 from pathlib import Path
 
 from shared.contract.lifecycle import add_client_arguments, configure_logging
-from shared.contract.session import load_config, open_unless_stopped, serve
+from shared.contract.session import open_client, serve
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
@@ -92,11 +92,8 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         retime=config.retime,
     )
     driver = make_driver(config.backend, driver_config)
-    zconf = load_config(
-        "client", connect=config.connect, connect_timeout_s=config.connect_timeout_s
-    )
     log.info("robot (%s backend) waiting for the hub", config.backend)
-    session = open_unless_stopped(zconf, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop)
     if session is None:
         return
     with session:

@@ -160,6 +160,15 @@ def wait_for_router(session: zenoh.Session, timeout_s: float, poll_s: float = 0.
         time.sleep(poll_s)
 
 
+def open_client(
+    connect: Sequence[str], connect_timeout_s: float | None, stop: threading.Event
+) -> zenoh.Session | None:
+    """A service's client session of the hub at ``connect`` (empty: the client profile's
+    default), opened as :func:`open_unless_stopped` does; None when ``stop`` came first."""
+    config = load_config("client", connect=connect, connect_timeout_s=connect_timeout_s)
+    return open_unless_stopped(config, stop)
+
+
 def open_unless_stopped(config: zenoh.Config, stop: threading.Event) -> zenoh.Session | None:
     """Open a session, giving up when ``stop`` is set first (then return None).
 

@@ -2,16 +2,12 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 import zenoh
 from service_procs import (
-    REPO,
     START_TIMEOUT_S,
     Router,
     Service,
@@ -20,6 +16,7 @@ from service_procs import (
     free_port,
     wait_until,
 )
+from service_procs import start as start_process
 
 from shared.contract.session import load_config, wait_for_token
 from shared.contract.topics import Topics
@@ -32,15 +29,7 @@ def start_service(tmp_path: Path) -> Iterator[StartService]:
 
     def start(module: str, *args: str) -> Service:
         log = tmp_path / f"{module.rsplit('.', 1)[-1]}-{len(started)}.log"
-        with log.open("wb") as out:
-            proc = subprocess.Popen(
-                [sys.executable, "-m", module, *args],
-                cwd=REPO,
-                stdout=out,
-                stderr=subprocess.STDOUT,
-                env={**os.environ, "RUST_LOG": "error"},
-            )
-        service = Service(proc, log)
+        service = start_process(module, args, log)
         started.append(service)
         return service
 

@@ -6,10 +6,7 @@ Everything runs as real processes on a free loopback port; every wait has a dead
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -22,7 +19,15 @@ import numpy as np
 import pytest
 import zenoh
 from scipy.spatial.transform import Rotation
-from service_procs import REPO, START_TIMEOUT_S, Service, client_session, free_port, wait_until
+from service_procs import (
+    REPO,
+    START_TIMEOUT_S,
+    Service,
+    client_session,
+    free_port,
+    start,
+    wait_until,
+)
 
 from shared.contract.codec import decode, encode
 from shared.contract.convert import demonstration_to_msg
@@ -48,19 +53,6 @@ T = TypeVar("T")
 def example() -> Demonstration:
     """The bundled pick-and-place demonstration (291 samples; references cup and tray)."""
     return read_demonstration(EXAMPLE)
-
-
-def start(module: str, args: Sequence[str], log: Path) -> Service:
-    """``python -m module args`` with its output in ``log``."""
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", module, *args],
-            cwd=REPO,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            env={**os.environ, "RUST_LOG": "error"},
-        )
-    return Service(proc, log)
 
 
 @dataclass

@@ -6,11 +6,13 @@ failing assertions print; every wait has a deadline, and every process and sessi
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -58,6 +60,19 @@ class Service:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait(5.0)
+
+
+def start(module: str, args: Sequence[str], log: Path) -> Service:
+    """``python -m module args`` from the repository, its output in ``log``."""
+    with log.open("wb") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", module, *args],
+            cwd=REPO,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            env={**os.environ, "RUST_LOG": "error"},
+        )
+    return Service(proc, log)
 
 
 StartService = Callable[..., Service]

@@ -19,10 +19,9 @@ from engine_stack import (
     moved_scene,
     publish_scene,
     running_stack,
-    start,
     store_and_load,
 )
-from service_procs import START_TIMEOUT_S
+from service_procs import START_TIMEOUT_S, start
 
 from services.robot.guide import READY_POSE
 from shared.cli.main import main as pbd

@@ -22,11 +22,10 @@ from engine_stack import (
     publish,
     publish_scene,
     running_stack,
-    start,
     store_and_load,
     target_error,
 )
-from service_procs import START_TIMEOUT_S, client_session, wait_until
+from service_procs import START_TIMEOUT_S, client_session, start, wait_until
 
 from shared.contract.codec import encode
 from shared.contract.demostore_api import DemoRef

@@ -15,10 +15,10 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from engine_stack import Collector, Stack, example, running_stack, start, store_and_load
+from engine_stack import Collector, Stack, example, running_stack, store_and_load
 from engine_stack import target_error as grip_error
 from scipy.spatial.transform import Rotation
-from service_procs import START_TIMEOUT_S, wait_until
+from service_procs import START_TIMEOUT_S, start, wait_until
 
 from shared.cli.main import main as pbd
 from shared.contract.messages import AdaptedTrajectory, ReferenceEntry, SceneUpdate

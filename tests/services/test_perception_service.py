@@ -21,9 +21,8 @@ import cv2
 import numpy as np
 import pytest
 import zenoh
-from engine_stack import start
 from scipy.spatial.transform import Rotation
-from service_procs import START_TIMEOUT_S, Service, client_session, free_port, wait_until
+from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
 
 from services.perception.config import DEPLOY
 from services.perception.simworld import SimWorld, SimWorldCamera, read_world

@@ -13,10 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import zenoh
-from engine_stack import start
 from recording_readback import entity_paths, recording_ids, rows, strip_points
 from rerun.chunk import RrdReader
-from service_procs import START_TIMEOUT_S, Service, client_session, free_port, wait_until
+from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
 
 from services.perception.__main__ import prepare
 from services.perception.config import PerceptionConfig

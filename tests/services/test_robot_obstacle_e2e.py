@@ -21,10 +21,9 @@ from engine_stack import (
     moved_scene,
     publish_scene,
     running_stack,
-    start,
     store_and_load,
 )
-from service_procs import START_TIMEOUT_S
+from service_procs import START_TIMEOUT_S, start
 
 from shared.cli.main import main as pbd
 from shared.cli.robot import robot_state

@@ -22,10 +22,9 @@ from engine_stack import (
     example,
     publish_scene,
     running_stack,
-    start,
     store_and_load,
 )
-from service_procs import START_TIMEOUT_S, free_port
+from service_procs import START_TIMEOUT_S, free_port, start
 
 from shared.cli.main import main as pbd
 from shared.cli.robot import robot_state
