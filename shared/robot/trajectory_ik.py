@@ -13,6 +13,7 @@ earlier samples, so the whole plan lies on the branch the arm is on.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,25 +72,18 @@ def solve_trajectory(
     n = trajectory.n
     if not 0 <= start_index < n:
         raise InvalidTrajectory(f"start_index {start_index} is outside 0..{n - 1}")
+    solve = functools.partial(
+        _solve, arm, trajectory, q_start, start_index, opts, restarts, limit_margin
+    )
     if not trajectory.obstacles:
-        return _solve(arm, trajectory, q_start, start_index, opts, restarts, limit_margin, None)
+        return solve(None)
     # With obstacles: the plain solution if it is clear of them (swinging the elbow costs joint
     # speed), else one swung clear by the arm's redundancy (.avoid), whichever collides less.
     collision = ArmCollision(arm, trajectory.obstacles)
-    plain = _solve(arm, trajectory, q_start, start_index, opts, restarts, limit_margin, collision)
+    plain = solve(collision)
     if not plain.report.collisions:
         return plain
-    avoided = _solve(
-        arm,
-        trajectory,
-        q_start,
-        start_index,
-        opts,
-        restarts,
-        limit_margin,
-        collision,
-        avoid_too=True,
-    )
+    avoided = solve(collision, avoid_too=True)
     return avoided if len(avoided.report.collisions) < len(plain.report.collisions) else plain
 
 

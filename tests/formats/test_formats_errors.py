@@ -79,6 +79,14 @@ DEMO_CASES: list[tuple[str, Callable[[Doc], None], str]] = [
 ]
 
 
+def _refused(path: Path, doc: Doc, read: Callable[[Path], object]) -> tuple[Path, FormatError]:
+    """Write ``doc`` to ``path`` and return the FormatError ``read`` raises for it."""
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    with pytest.raises(FormatError) as info:
+        read(path)
+    return path, info.value
+
+
 @pytest.mark.parametrize(
     ("label", "mutate", "expected"), DEMO_CASES, ids=[c[0] for c in DEMO_CASES]
 )
@@ -87,15 +95,12 @@ def test_bad_demonstration_field(
 ) -> None:
     doc = demo_doc()
     mutate(doc)
-    path = tmp_path / "demo.json"
-    path.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(FormatError) as info:
-        read_demonstration(path)
-    message = str(info.value)
+    path, error = _refused(tmp_path / "demo.json", doc, read_demonstration)
+    message = str(error)
     assert message.startswith(f"{path}: "), message
     assert expected in message
     assert "\n" not in message
-    assert info.value.source == str(path)
+    assert error.source == str(path)
 
 
 TEXT_CASES: list[tuple[str, str, str]] = [
@@ -209,12 +214,9 @@ def test_bad_scene_field(
 ) -> None:
     doc = scene_doc()
     mutate(doc)
-    path = tmp_path / "scene.json"
-    path.write_text(json.dumps(doc), encoding="utf-8")
-    with pytest.raises(FormatError) as info:
-        read_scene(path)
-    assert str(info.value).startswith(f"{path}: ")
-    assert expected in str(info.value)
+    path, error = _refused(tmp_path / "scene.json", doc, read_scene)
+    assert str(error).startswith(f"{path}: ")
+    assert expected in str(error)
 
 
 def test_result_without_stats(tmp_path: Path) -> None:
