@@ -101,8 +101,7 @@ def _show(current: SceneUpdate) -> None:
 
 def _set(args: argparse.Namespace, current: SceneUpdate) -> SceneUpdate:
     scene = read_scene(args.scene)
-    # The engine's obstacles include the objects its demonstration does not know.
-    known = [r.id for r in (*current.references, *current.obstacles)]
+    known = [r.id for r in current.objects]
     for index, ref_id in enumerate(scene.references):
         if ref_id not in known:
             raise FormatError(

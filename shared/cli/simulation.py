@@ -44,8 +44,7 @@ def world(session: zenoh.Session, topics: Topics, timeout_s: float) -> SceneUpda
 
 def _error(engine: SceneUpdate, want: ReferenceEntry) -> tuple[float, float]:
     """Distance [m] and angle [rad] of the engine's pose of ``want.id`` from ``want``."""
-    # An object the demonstration does not know is in the engine's obstacles.
-    got = next((r for r in (*engine.references, *engine.obstacles) if r.id == want.id), None)
+    got = next((r for r in engine.objects if r.id == want.id), None)
     if got is None:
         return math.inf, math.inf
     dot = min(1.0, abs(float(np.dot(got.pose[3:], want.pose[3:]))))
@@ -66,7 +65,7 @@ def place(
     engine's new scene and the worst distance [m] and angle [rad] between a perceived and a
     requested pose.
     """
-    known = [r.id for r in (*engine.references, *engine.obstacles)]
+    known = [r.id for r in engine.objects]
     for ref in refs:
         if ref.id not in known:
             raise UsageError(f"{ref.id!r} is not in the engine's scene (known: {', '.join(known)})")

@@ -50,8 +50,7 @@ def _references(args: argparse.Namespace, scene: SceneUpdate | None) -> TeachSta
         assert scene is not None
         # The engine's obstacles include the objects the *loaded* demonstration does not know;
         # for the new one they are references like the others.
-        seen = {r.id: r for r in (*scene.obstacles, *scene.references)}  # a reference wins
-        refs = tuple(seen.values())
+        refs = scene.objects
     return TeachStart(args.name, refs, time.time())
 
 

@@ -63,6 +63,12 @@ class SceneUpdate:
         if self.robot_start is not None:
             _set(self, "robot_start", f.poses(self.robot_start, "robot_start", rows=False))
 
+    @property
+    def objects(self) -> tuple[ReferenceEntry, ...]:
+        """Every object of the scene, its references then its obstacles (the engine's scene
+        keeps an object the demonstration does not know among the obstacles)."""
+        return (*self.references, *self.obstacles)
+
 
 @dataclass(frozen=True, eq=False)
 class Observation:

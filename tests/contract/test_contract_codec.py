@@ -243,3 +243,9 @@ def test_nearly_unit_quaternions_are_renormalised() -> None:
 def test_invalid_messages_cannot_be_built(build: Any, field: str) -> None:
     with pytest.raises(InvalidMessage, match=re.escape(field)):
         build()
+
+
+def test_a_scene_lists_its_objects_references_first() -> None:
+    scene = SceneUpdate((CUP,), T0, 3, obstacles=(BOWL,))
+    assert [o.id for o in scene.objects] == ["cup", "bowl"]
+    assert [o.id for o in decode(encode(scene), SceneUpdate).objects] == ["cup", "bowl"]
