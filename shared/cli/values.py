@@ -18,12 +18,16 @@ def number(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    """A finite float > 0."""
+def _above_zero(text: str, bound: str) -> float:
     value = number(text)
     if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"must be {bound}, got {text!r}")
     return value
+
+
+def positive_float(text: str) -> float:
+    """A finite float > 0."""
+    return _above_zero(text, "> 0")
 
 
 def non_negative_float(text: str) -> float:
@@ -47,7 +51,4 @@ def positive_int(text: str) -> int:
 
 def length(text: str) -> float:
     """A length [m] > 0."""
-    value = number(text)
-    if value <= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a length > 0 m, got {text!r}")
-    return value
+    return _above_zero(text, "a length > 0 m")
