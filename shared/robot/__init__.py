@@ -16,7 +16,6 @@ from .clock import Clock, ManualClock, monotonic_clock
 from .driver import DriverConfig, DriverState, Motion, RobotDriver
 from .errors import (
     DriverError,
-    InfeasibleTrajectory,
     InvalidTrajectory,
     NotConnected,
     RobotError,
@@ -24,7 +23,7 @@ from .errors import (
     UnknownBackend,
     UnknownFrame,
 )
-from .feasibility import FeasibilityReport, joint_speeds
+from .feasibility import FeasibilityReport, InfeasibleTrajectory, joint_speeds
 from .ik import IKOptions, IKResult, solve_pose
 from .mock import MockDriver
 from .sim import SimDriver

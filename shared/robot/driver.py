@@ -131,7 +131,7 @@ class RobotDriver(Protocol):
     def execute(self, trajectory: ToolTrajectory) -> FeasibilityReport:
         """Start (or retarget to) ``trajectory``; returns its feasibility report.
 
-        Raises :class:`~shared.robot.errors.InfeasibleTrajectory` (with the report) and keeps
+        Raises :class:`~shared.robot.feasibility.InfeasibleTrajectory` (with the report) and keeps
         the current motion when a sample still to be executed is out of reach or brings the
         arm into one of the trajectory's obstacles (or is too fast, for a driver that neither
         retimes nor accepts that). A driver that slows the trajectory

@@ -1,12 +1,13 @@
-"""The robot library's exceptions: every message says what is wrong and how to fix it."""
+"""The robot library's exceptions: every message says what is wrong and how to fix it.
+
+This module imports nothing of the project, so that every other module can raise these. The
+one error that carries a result, :class:`~shared.robot.feasibility.InfeasibleTrajectory`, lives
+beside the report it carries.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Iterable
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from .feasibility import FeasibilityReport
 
 
 class RobotError(Exception):
@@ -47,16 +48,3 @@ class UnknownBackend(DriverError):
         self.name = name
         self.known = sorted(known)
         super().__init__(f"robot backend {name!r} is unknown; known: {', '.join(self.known)}")
-
-
-class InfeasibleTrajectory(DriverError):
-    """A trajectory refused by a driver: samples out of reach or in an obstacle, joints too fast.
-
-    The full :class:`~shared.robot.feasibility.FeasibilityReport` is in ``report``; the robot
-    keeps doing what it did before the refused command.
-    """
-
-    def __init__(self, report: FeasibilityReport, start_index: int = 0) -> None:
-        self.report = report
-        self.start_index = start_index
-        super().__init__(report.summary(start_index))

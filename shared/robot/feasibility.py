@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from .arm import ArmModel
 from .collision import Clearances
+from .errors import DriverError
 from .trajectory import JointTrajectory
 
 Array = NDArray[np.float64]
@@ -232,3 +233,16 @@ def assess(
         if clearances is None
         else tuple(int(i) for i in np.flatnonzero(clearances.distance < COLLISION_MARGIN)),
     )
+
+
+class InfeasibleTrajectory(DriverError):
+    """A trajectory refused by a driver: samples out of reach or in an obstacle, joints too fast.
+
+    The full :class:`FeasibilityReport` is in ``report``; the robot keeps doing what it did before
+    the refused command.
+    """
+
+    def __init__(self, report: FeasibilityReport, start_index: int = 0) -> None:
+        self.report = report
+        self.start_index = start_index
+        super().__init__(report.summary(start_index))

@@ -24,8 +24,8 @@ from numpy.typing import NDArray
 from .arm import ArmModel, load_arm
 from .clock import Clock, ManualClock
 from .driver import DriverConfig, DriverState, Motion
-from .errors import DriverError, InfeasibleTrajectory, NotConnected
-from .feasibility import FeasibilityReport
+from .errors import DriverError, NotConnected
+from .feasibility import FeasibilityReport, InfeasibleTrajectory
 from .retime import from_source_time, retime_plan, to_source_time
 from .trajectory import ToolTrajectory
 from .trajectory_ik import TrajectoryPlan, solve_trajectory
