@@ -5,9 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from shared.contract.lifecycle import add_client_arguments, configure_logging
-from shared.contract.session import serve
 from shared.contract.topics import DEFAULT_PREFIX
+from shared.service import add_client_arguments, configure_logging, serve
 
 from .service import DemostoreConfig, log, run
 

@@ -14,7 +14,8 @@ from collections.abc import Callable
 from shared.contract.codec import DecodeError, decode, encode
 from shared.contract.demostore_api import DemoCatalog, DemoDeleted, DemoRef
 from shared.contract.fields import InvalidMessage
-from shared.contract.messages import DemonstrationMsg, ErrorReply
+from shared.contract.messages import DemonstrationMsg
+from shared.service.replies import error_payload as _error
 
 from .store import DemoNotFound, DemoStore
 
@@ -68,8 +69,3 @@ def handle(store: DemoStore, op: str, payload: bytes) -> tuple[bool, bytes]:
     except Exception as exc:  # a bug: answer, log the trace, keep serving
         log.exception("%s failed unexpectedly", op)
         return False, _error("internal", f"{op}: {type(exc).__name__}: {exc}")
-
-
-def _error(code: str, message: str) -> bytes:
-    # One line, bounded: the querier prints it as is.
-    return encode(ErrorReply(code, " ".join(message.split())[:1000]))

@@ -17,10 +17,8 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.codec import encode
-from shared.contract.messages import ErrorReply
-from shared.contract.session import open_client
 from shared.contract.topics import DEFAULT_PREFIX, DEMOSTORE_OPS, Topics
+from shared.service import error_payload, payload_of, reply, run_client
 
 from .handlers import handle
 from .store import DemoStore
@@ -70,11 +68,10 @@ class Worker:
 
     def submit(self, query: zenoh.Query, op: str, key: str) -> None:
         """Enqueue a query (called on the queryable's thread: must return quickly)."""
-        payload = query.payload.to_bytes() if query.payload is not None else b""
         try:
-            self.requests.put_nowait(_Request(query, op, key, payload))
+            self.requests.put_nowait(_Request(query, op, key, payload_of(query)))
         except queue.Full:
-            _refuse(query, f"{op}: queue full, retry later")
+            reply(query, key, False, error_payload("busy", f"{op}: queue full, retry later"))
 
     def shutdown(self) -> None:
         """Finish the requests queued so far, stop the thread, refuse any that came later."""
@@ -90,27 +87,13 @@ class Worker:
             except queue.Empty:
                 break
             if late is not None:
-                _refuse(late.query, f"{late.op}: demostore is shutting down")
+                refusal = error_payload("busy", f"{late.op}: demostore is shutting down")
+                reply(late.query, late.key, False, refusal)
 
     def _run(self) -> None:
         while (request := self.requests.get()) is not None:
-            ok, reply = handle(self.store, request.op, request.payload)
-            try:
-                with request.query:  # leaving the block finalises the query for the querier
-                    if ok:
-                        request.query.reply(request.key, reply)
-                    else:
-                        request.query.reply_err(reply)
-            except Exception as exc:  # the querier gave up, or the session is closing
-                log.warning("%s: could not reply: %s", request.op, exc)
-
-
-def _refuse(query: zenoh.Query, message: str) -> None:
-    try:
-        with query:
-            query.reply_err(encode(ErrorReply("busy", message)))
-    except Exception as exc:
-        log.warning("could not refuse a query: %s", exc)
+            ok, answer = handle(self.store, request.op, request.payload)
+            reply(request.query, request.key, ok, answer)
 
 
 def callback_for(worker: Worker, op: str, key: str) -> Callable[[zenoh.Query], None]:
@@ -122,27 +105,33 @@ def callback_for(worker: Worker, op: str, key: str) -> Callable[[zenoh.Query], N
     return on_query
 
 
+class DemostoreEdge:
+    """The queryables of every operation, handing their queries to the worker."""
+
+    def __init__(self, session: zenoh.Session, worker: Worker, prefix: str) -> None:
+        self.session, self.worker, self.topics = session, worker, Topics(prefix)
+
+    def start(self) -> None:
+        """Declare the four queryables."""
+        for op in DEMOSTORE_OPS:
+            key = self.topics.demostore(op)
+            self.session.declare_queryable(key, callback_for(self.worker, op, key))
+
+    def shutdown(self) -> None:
+        """Answer what is queued while the session is still open."""
+        self.worker.shutdown()
+
+
 def run(config: DemostoreConfig, stop: threading.Event) -> None:
     """Serve the store over Zenoh until ``stop`` is set."""
-    topics = Topics(config.prefix)
     store = DemoStore(config.db, check_same_thread=False)  # used by the worker thread only
     worker = Worker(store, config.queue_size)
     worker.start()
+    log.info("store %s open", config.db)
     try:
-        log.info("store %s open; waiting for the hub", config.db)
-        session = open_client(config.connect, config.connect_timeout_s, stop)
-        if session is None:
-            return
-        with session:
-            keys = [topics.demostore(op) for op in DEMOSTORE_OPS]
-            for op, key in zip(DEMOSTORE_OPS, keys, strict=True):
-                session.declare_queryable(key, callback_for(worker, op, key))
-            # Declared after the queryables: a client seeing the token can query at once.
-            with session.liveliness().declare_token(topics.alive("demostore")):
-                log.info("demostore ready: %s", ", ".join(keys))
-                stop.wait()
-            worker.shutdown()  # while the session is open, so queued requests get answers
-        log.info("demostore stopped")
+        run_client(
+            "demostore", config, lambda s: DemostoreEdge(s, worker, config.prefix), stop, log
+        )
     finally:
         worker.shutdown()
         store.close()

@@ -31,17 +31,16 @@ import zenoh
 
 from shared.contract.codec import DecodeError, Message, decode, encode
 from shared.contract.demostore_api import DemoRef
-from shared.contract.lifecycle import Throttle
 from shared.contract.messages import DemonstrationMsg, ErrorReply
 from shared.contract.session import (
     RemoteError,
     ServiceUnavailable,
     open_client,
     query,
-    reply,
 )
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
+from shared.service import Throttle, reply
 
 from .config import EngineConfig
 from .core import EngineCore, SceneOutcome

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 from shared.contract.session import init_rust_logging
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.perception.camera import read_calibration
@@ -25,8 +24,9 @@ from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
 from shared.perception.sources import FrameSource
 from shared.recording.options import add_recording_arguments, check_run_id
+from shared.service import add_client_arguments, configure_logging, stop_on_signals
 
-from .config import PerceptionConfig
+from .config import PerceptionConfig, lost_after_error
 from .core import PerceptionCore
 from .service import log, run
 from .simworld import SimWorld, SimWorldCamera, UnknownObject, read_world
@@ -71,6 +71,13 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         default=math.degrees(d.deadband_rad),
         help="scene update threshold [deg]",
     )
+    parser.add_argument(
+        "--lost-after",
+        type=float,
+        default=d.lost_after_s,
+        metavar="SECONDS",
+        help=f"a reference not seen for this long is lost (default {d.lost_after_s:g} s)",
+    )
     add_client_arguments(parser, DEFAULT_PREFIX)
     add_recording_arguments(parser, "perception", d.recordings)
     args = parser.parse_args(argv)
@@ -82,6 +89,8 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         parser.error(str(exc))
     if args.deadband_mm < 0 or args.deadband_deg < 0:
         parser.error("--deadband-mm, --deadband-deg: must be ≥ 0")
+    if (problem := lost_after_error(args.lost_after, args.rate_hz)) is not None:
+        parser.error(problem)
     return PerceptionConfig(
         camera=args.camera,
         markers=args.markers,
@@ -91,6 +100,7 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         rate_hz=args.rate_hz,
         deadband_m=args.deadband_mm / 1000.0,
         deadband_rad=math.radians(args.deadband_deg),
+        lost_after_s=args.lost_after,
         connect=tuple(args.connect),
         prefix=args.prefix,
         connect_timeout_s=args.connect_timeout,
@@ -119,7 +129,10 @@ def prepare(config: PerceptionConfig) -> Inputs:
         parse_extrinsics(config.extrinsics),
     )
     core = PerceptionCore(
-        PerceptionPipeline(pipeline_config), config.deadband_m, config.deadband_rad
+        PerceptionPipeline(pipeline_config),
+        config.deadband_m,
+        config.deadband_rad,
+        config.lost_after_s,
     )
     spec = parse_source(config.source)
     if spec.kind != "synthetic":

@@ -21,12 +21,12 @@ import time
 import zenoh
 
 from shared.contract.codec import DecodeError, decode, encode
-from shared.contract.lifecycle import Throttle
 from shared.contract.messages import AdaptedTrajectory, EngineStatus, ErrorReply, SceneUpdate
-from shared.contract.session import has_subscribers, open_client, reply
+from shared.contract.session import has_subscribers, open_client
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
 from shared.perception.sources import Frame, FrameSource
+from shared.service import Throttle, reply
 
 from .config import PerceptionConfig
 from .core import PerceptionCore

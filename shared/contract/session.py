@@ -14,20 +14,16 @@ error reply ``b"Timeout"`` (:class:`QueryTimeout`), and a service's own error re
 from __future__ import annotations
 
 import json
-import logging
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, TypeVar, cast
+from typing import Any, cast
 
 import zenoh
 
 from .codec import DecodeError, M, Message, decode, encode
-from .lifecycle import stop_on_signals
 from .messages import ErrorReply
-
-C = TypeVar("C")
 
 #: Where the profiles live (the repository's deploy/zenoh).
 DEPLOY_ZENOH = Path(__file__).resolve().parents[2] / "deploy" / "zenoh"
@@ -206,48 +202,3 @@ def has_subscribers(publisher: zenoh.Publisher) -> bool:
     (the 1.10 type stubs call the status a bool).
     """
     return bool(cast(Any, publisher.matching_status).matching)
-
-
-_log = logging.getLogger("shared.contract.session")
-
-
-def reply(query: zenoh.Query, key: str, ok: bool, payload: bytes) -> None:
-    """Answer ``query`` on the concrete ``key`` (an error reply when not ``ok``) and finalise it.
-
-    A querier that gave up, or a session that is closing, is logged, not raised: a queryable's
-    callback must never die on it.
-    """
-    try:
-        with query:  # leaving the block finalises the query for the querier
-            if ok:
-                query.reply(key, payload)
-            else:
-                query.reply_err(payload)
-    except Exception as exc:
-        _log.warning("could not reply on %s: %s", key, exc)
-
-
-def serve(
-    name: str,
-    config: C,
-    run: Callable[[C, threading.Event], None],
-    logger: logging.Logger,
-    refused: tuple[type[Exception], ...] = (),
-) -> int:
-    """Run a service's ``run(config, stop)`` until SIGINT or SIGTERM; the exit status.
-
-    Configuration errors (``refused``) exit 2 and Zenoh failures (a taken port, no hub within
-    ``--connect-timeout``) exit 1, each as one log line without a traceback.
-    """
-    init_rust_logging()
-    stop = stop_on_signals(logger)
-    logger.info("starting %s: %s", name, config)
-    try:
-        run(config, stop)
-    except refused as exc:
-        logger.error("%s failed: %s", name, exc)
-        return 2
-    except zenoh.ZError as exc:
-        logger.error("%s failed: %s", name, str(exc).split(" at /")[0])
-        return 1
-    return 0

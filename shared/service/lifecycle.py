@@ -11,7 +11,6 @@ import argparse
 import logging
 import signal
 import threading
-import time
 from types import FrameType
 
 
@@ -56,21 +55,3 @@ def add_client_arguments(parser: argparse.ArgumentParser, prefix_default: str) -
         help="give up if the hub is not reachable within this time (default: wait forever)",
     )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
-
-
-class Throttle:
-    """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
-    rate, and the same complaint 30 times a second would drown the log."""
-
-    def __init__(self, logger: logging.Logger, period_s: float = 5.0) -> None:
-        self.logger = logger
-        self.period_s = period_s
-        self._last: dict[str, float] = {}
-
-    def warn(self, kind: str, message: str, level: int = logging.WARNING) -> None:
-        """Log ``message`` (at ``level``) unless one of ``kind`` went out less than ``period_s``
-        ago."""
-        now = time.monotonic()
-        if now - self._last.get(kind, -float("inf")) >= self.period_s:
-            self._last[kind] = now
-            self.logger.log(level, "%s", message)
