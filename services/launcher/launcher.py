@@ -1,10 +1,13 @@
-"""Start the hub, then the services of a manifest, run the setup commands; stop all on a signal.
+"""Start the hub, then the services of a manifest, run the setup commands; supervise them.
 
 Order of events: the hub first, up once its TCP port accepts connections; then each service, up
-once its liveliness token ``<prefix>/alive/<name>`` is visible; then the setup ``pbd`` commands.
-On SIGINT/SIGTERM every child gets SIGTERM in reverse start order, and SIGKILL if it is still
-alive after ``stop_timeout_s``; a second signal kills every child at once. A child that exits
-on its own stops the others too: a half-running system is worse than a stopped one.
+once its liveliness token ``<prefix>/alive/<name>`` is visible; then the setup ``pbd`` commands,
+each once every token is alive, retried when they fail. A child that dies is restarted with a
+backoff (:mod:`.supervisor`) while the others keep running: the robot in particular is never
+stopped because a neighbour died (it finishes its motion or stops under its own dead man's
+switch, docs/reliability.md). Only SIGINT/SIGTERM (Ctrl-C, ``make down``) stops the stack:
+every child gets SIGTERM in reverse start order, and SIGKILL if it is still alive after
+``stop_timeout_s``; a second signal kills every child at once.
 
 Every ``make up`` is one run with one run id (:func:`shared.recording.new_run_id`): it reaches
 the services through the ``{run_id}`` placeholder of their manifest args (and ``PBD_RUN_ID`` in
@@ -20,8 +23,10 @@ import socket
 import sys
 import threading
 import time
+from collections.abc import Callable
 from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from types import FrameType
 
@@ -33,13 +38,20 @@ from shared.recording import new_run_id, rerun_disabled
 
 from .manifest import DEFAULT_MANIFEST, Manifest, Process
 from .procs import Child, LineWriter, Output
+from .supervisor import RestartPolicy, Slot, describe_exit
+from .tokens import AliveSet
 
 REPO = Path(__file__).resolve().parents[2]
 NAME = "launcher"
-
-
-class LaunchFailed(Exception):
-    """A child did not come up, exited early, or a setup command failed."""
+#: How often the launcher looks at its children [s].
+TICK_S = 0.05
+#: Tries of one setup command before it is reported and left (the services keep running).
+SETUP_ATTEMPTS = 5
+#: Longest wait for one setup command's answer [s]: its service is up (its token) but may be
+#: busy, e.g. compiling kernels on the first ``engine load`` of a cold start.
+SETUP_QUERY_TIMEOUT_S = 120.0
+#: How often the setup says which services it still waits for [s].
+SETUP_NAG_S = 30.0
 
 
 @dataclass(frozen=True)
@@ -89,14 +101,23 @@ def _host_port(endpoint: str) -> tuple[str, int]:
 
 
 class Launcher:
-    """The children of one ``make up``, and the stop flag the signal handler sets."""
+    """The supervised children of one ``make up``, and the stop flag the signal handler sets."""
 
-    def __init__(self, config: LaunchConfig, manifest: Manifest, output: Output) -> None:
+    def __init__(
+        self,
+        config: LaunchConfig,
+        manifest: Manifest,
+        output: Output,
+        policy: RestartPolicy | None = None,
+    ) -> None:
         self.config = config
         self.manifest = manifest
         self.output = output
-        self.children: list[Child] = []
+        self.policy = policy or RestartPolicy()
+        self.slots = [Slot(proc) for proc in manifest.started]
         self.stop = threading.Event()
+        self.setup_done = threading.Event()
+        self.alive: AliveSet | None = None
         self._env = {
             **os.environ,
             "PYTHONUNBUFFERED": "1",  # lines arrive as they are written, not at exit
@@ -104,6 +125,11 @@ class Launcher:
             "PBD_CONNECT": config.endpoint,
             "PBD_RUN_ID": config.run_id,
         }
+
+    @property
+    def children(self) -> list[Child]:
+        """The children running now, in start order."""
+        return [slot.child for slot in self.slots if slot.child is not None]
 
     def say(self, text: str) -> None:
         """A line of the launcher's own."""
@@ -133,84 +159,180 @@ class Launcher:
             args += ["--mode", c.engine_mode]  # argparse: the last --mode wins
         return [sys.executable, "-m", str(proc.module), *args]
 
-    def _start(self, proc: Process) -> Child:
-        child = Child(proc.name, self.argv(proc), self.output, REPO, self._env)
-        self.children.append(child)
-        self.say(f"started {proc.name} (pid {child.pid})")
-        return child
+    def _start(self, slot: Slot) -> None:
+        slot.child = Child(slot.name, self.argv(slot.proc), self.output, REPO, self._env)
+        slot.started_at = time.monotonic()
+        slot.restart_at = None
 
-    def _wait(self, child: Child, ready: threading.Event | None, what: str) -> None:
-        """Wait until ``ready`` is set (None: the hub's port accepts connections)."""
-        deadline = time.monotonic() + self.config.start_timeout_s
-        host, port = _host_port(self.config.endpoint)
-        while not self.stop.is_set():
-            if ready is not None and ready.wait(0.05):
+    def tick(self) -> None:
+        """One round of supervision: note the dead, restart those whose delay is over, and say
+        when a restarted one is back (its liveliness token). Never while stopping."""
+        now = time.monotonic()
+        for slot in self.slots:
+            if self.stop.is_set():
                 return
-            if ready is None:
-                try:
-                    socket.create_connection((host, port), timeout=0.2).close()
-                    return
-                except OSError:
-                    time.sleep(0.05)
-            if not child.alive():
-                raise LaunchFailed(f"{child.name} exited with status {child.proc.returncode}")
-            if time.monotonic() > deadline:
-                raise LaunchFailed(
-                    f"{child.name}: no {what} within {self.config.start_timeout_s} s"
-                )
+            if slot.child is not None and not slot.child.alive():
+                self._on_death(slot, now)
+            elif slot.child is None and slot.restart_at is not None and now >= slot.restart_at:
+                self._start(slot)
+                assert slot.child is not None
+                self.say(f"restarted {slot.name} (pid {slot.child.pid}, attempt {slot.failures})")
+                slot.awaiting_token = True
+            elif slot.awaiting_token and self.alive is not None and slot.name in self.alive:
+                slot.awaiting_token = False
+                self.alive.restarting(slot.name, False)
+                self.say(f"{slot.name} is back ({now - slot.started_at:.1f} s after its start)")
 
-    def _run_setup(self, step: tuple[str, ...]) -> None:
+    def _on_death(self, slot: Slot, now: float) -> None:
+        code, ran, delay = slot.died(now, self.policy)
+        loop = ""
+        if slot.failures >= self.policy.loop_after:
+            loop = (
+                f"; crash loop: {slot.failures} failures in a row, the delay doubles up to "
+                f"{self.policy.max_delay_s:.0f} s"
+            )
+        self.say(
+            f"{slot.name} died ({describe_exit(code)}) after {ran:.1f} s; restart attempt "
+            f"{slot.failures} in {delay:.1f} s{loop}"
+        )
+        if self.alive is not None:
+            self.alive.restarting(slot.name, True)
+
+    def _pause(self, seconds: float) -> bool:
+        """Supervise for ``seconds`` [s]; True once stopped."""
+        deadline = time.monotonic() + seconds
+        while not self.stop.wait(min(TICK_S, max(deadline - time.monotonic(), 0.0))):
+            self.tick()
+            if time.monotonic() >= deadline:
+                return False
+        return True
+
+    def _hub_port_open(self) -> bool:
+        host, port = _host_port(self.config.endpoint)
+        try:
+            socket.create_connection((host, port), timeout=0.2).close()
+        except OSError:
+            return False
+        return True
+
+    def _wait_ready(self, slot: Slot, ready: Callable[[], bool], what: str) -> None:
+        """Supervise until ``ready()`` holds. After ``start_timeout_s`` say so once; a service
+        is then left to come up on its own (the setup waits for every token anyway), the hub
+        is waited for further (nothing works without it)."""
+        deadline = time.monotonic() + self.config.start_timeout_s
+        warned = False
+        while not ready():
+            if self._pause(TICK_S):
+                return
+            if not warned and time.monotonic() > deadline:
+                warned = True
+                self.say(
+                    f"{slot.name}: no {what} within {self.config.start_timeout_s:.0f} s; "
+                    "still waiting (it is restarted if it exits)"
+                )
+                if slot is not self.slots[0]:
+                    return
+
+    def start_all(self, session_for: Callable[[], zenoh.Session]) -> zenoh.Session | None:
+        """Hub, then the services in order, each once it is ready; returns the launcher's own
+        session of the hub (None when stopped before the hub was up)."""
+        hub = self.slots[0]
+        self._start(hub)
+        assert hub.child is not None
+        self.say(f"started {hub.name} (pid {hub.child.pid})")
+        self._wait_ready(hub, self._hub_port_open, "open port")
+        if self.stop.is_set():
+            return None
+        session = session_for()
+        self.alive = alive = AliveSet(session, Topics(self.config.prefix))
+        for slot in self.slots[1:]:
+            if self.stop.is_set():
+                break
+            self._start(slot)
+            assert slot.child is not None
+            self.say(f"started {slot.name} (pid {slot.child.pid})")
+            self._wait_ready(slot, partial(alive.__contains__, slot.name), "liveliness token")
+        return session
+
+    def setup(self) -> None:
+        """The setup commands in order, in a worker thread; each waits until every service's
+        token is alive, and a failed one is retried with the restart backoff, then reported;
+        none ever stops the services."""
+        for step in self.manifest.setup:
+            if not self._setup_step(step):
+                break
+        if not self.stop.is_set():
+            names = ", ".join(p.name for p in self.manifest.started)
+            self.say(f"up: {names} on {self.config.endpoint}; Ctrl-C (or make down) stops them")
+        self.setup_done.set()
+
+    def _setup_step(self, step: tuple[str, ...]) -> bool:
+        """Run ``pbd <step>`` until it succeeds; False when stopped."""
+        text = f"pbd {' '.join(step)}"
+        for attempt in range(1, SETUP_ATTEMPTS + 1):
+            if not self._wait_every_token(text):
+                return False
+            status = self._run_setup(step)
+            if status is None:
+                return False
+            if status == 0:
+                return True
+            if attempt == SETUP_ATTEMPTS:
+                break
+            delay = self.policy.delay(attempt)
+            self.say(f"setup '{text}' failed (status {status}); retry {attempt} in {delay:.1f} s")
+            if self.stop.wait(delay):
+                return False
+        self.say(
+            f"setup '{text}' failed {SETUP_ATTEMPTS} times; the services keep running "
+            f"(run it by hand: {text})"
+        )
+        return True
+
+    def _wait_every_token(self, text: str) -> bool:
+        """Wait, without a deadline, until every service's token is alive; False if stopped.
+        Says every ``SETUP_NAG_S`` what it is still waiting for."""
+        assert self.alive is not None
+        names = [p.name for p in self.manifest.started]
+        nag = time.monotonic() + SETUP_NAG_S
+        while missing := self.alive.missing(names):
+            if self.stop.wait(TICK_S):
+                return False
+            if time.monotonic() > nag:
+                self.say(f"setup '{text}' waits for {', '.join(missing)} to be up")
+                nag = time.monotonic() + SETUP_NAG_S
+        return True
+
+    def _run_setup(self, step: tuple[str, ...]) -> int | None:
         """Run ``pbd <step>`` in this process: the launcher has imported pbd already, and a new
         interpreter would take seconds to import it again. A worker thread runs it, so that a
-        signal still stops the launcher while a query is under way."""
+        signal still stops the launcher while a query is under way (None then). The query may
+        take up to ``SETUP_QUERY_TIMEOUT_S``: the service is up (its token), it is only busy,
+        e.g. compiling its kernels on a cold start."""
         from shared.cli.main import main as pbd_main
 
         status: list[int] = []
         lines = LineWriter(self.output, "setup")
+        argv = [*step, "--connect", self.config.endpoint, "--timeout", str(SETUP_QUERY_TIMEOUT_S)]
 
         def target() -> None:
             with redirect_stdout(lines), redirect_stderr(lines):
-                status.append(pbd_main([*step, "--connect", self.config.endpoint]))
+                try:
+                    status.append(pbd_main(argv))
+                except SystemExit as exc:  # argparse refusing the step
+                    status.append(exc.code if isinstance(exc.code, int) else 2)
 
-        worker = threading.Thread(target=target, name="setup", daemon=True)
+        worker = threading.Thread(target=target, name="setup-step", daemon=True)
         worker.start()
         while worker.is_alive():
-            if self.stop.wait(0.05):
-                return
-        if status != [0]:
-            raise LaunchFailed(f"setup 'pbd {' '.join(step)}' failed")
-
-    def start_all(self) -> None:
-        """Hub, services, setup; raises LaunchFailed, returns early when stopped."""
-        self._wait(self._start(self.manifest.hub), None, "open port")
-        topics = Topics(self.config.prefix)
-        zconf = load_config("client", connect=[self.config.endpoint], connect_timeout_s=5.0)
-        with zenoh.open(zconf) as session:
-            for proc in self.manifest.services:
-                if self.stop.is_set():
-                    return
-                ready = threading.Event()
-
-                def on_token(_sample: zenoh.Sample, ready: threading.Event = ready) -> None:
-                    ready.set()
-
-                # history=True: a token declared before the subscriber counts too.
-                with session.liveliness().declare_subscriber(
-                    topics.alive(proc.name), on_token, history=True
-                ):
-                    self._wait(self._start(proc), ready, "liveliness token")
-        for step in self.manifest.setup:
-            if self.stop.is_set():
-                return
-            self._run_setup(step)
+            if self.stop.wait(TICK_S):
+                return None
+        return status[0] if status else 1
 
     def supervise(self) -> int:
-        """Wait for a signal or for a child to exit by itself; 0 for a signal."""
-        while not self.stop.wait(0.1):
-            for child in self.children:
-                if not child.alive():
-                    self.say(f"{child.name} exited with status {child.proc.returncode}")
-                    return 1
+        """Restart what dies until a signal; 0 then."""
+        while not self.stop.wait(TICK_S):
+            self.tick()
         return 0
 
     def stop_all(self) -> None:
@@ -218,6 +340,12 @@ class Launcher:
         for child in reversed(self.children):
             status = child.stop(self.config.stop_timeout_s)
             self.say(f"{child.name} stopped (status {status})")
+
+
+def _hub_session(config: LaunchConfig) -> zenoh.Session:
+    """The launcher's own client session (the hub's port is open already)."""
+    zconf = load_config("client", connect=[config.endpoint], connect_timeout_s=5.0)
+    return zenoh.open(zconf)
 
 
 def run(config: LaunchConfig, manifest: Manifest, output: Output) -> int:
@@ -233,16 +361,20 @@ def run(config: LaunchConfig, manifest: Manifest, output: Output) -> int:
         launcher.say(
             f"run {config.run_id}: recording to {folder}/ (make replay RUN={config.run_id})"
         )
+    session: zenoh.Session | None = None
     try:
-        launcher.start_all()
-        if not launcher.stop.is_set():
-            names = ", ".join(p.name for p in manifest.started)
-            launcher.say(f"up: {names} on {config.endpoint}; Ctrl-C (or make down) stops them")
-        status = launcher.supervise()
-    except (LaunchFailed, zenoh.ZError) as exc:
+        session = launcher.start_all(lambda: _hub_session(config))
+        if session is not None and not launcher.stop.is_set():
+            threading.Thread(target=launcher.setup, name="setup", daemon=True).start()
+            status = launcher.supervise()
+    except zenoh.ZError as exc:
         launcher.say(f"failed: {str(exc).split(' at /')[0]}")
         status = 1
     finally:
         launcher.stop_all()
+        if launcher.alive is not None:
+            launcher.alive.close()
+        if session is not None:
+            session.close()  # type: ignore[no-untyped-call]
         launcher.say("all stopped")
     return status

@@ -29,6 +29,12 @@ def run(args: argparse.Namespace) -> int:
         )
         for name in names:
             print(f"{name:<12} alive")
+        # The launcher's token while it restarts a service that died (make logs says why).
+        restart_prefix = topics.restarting("x")[: -len("x")]
+        for reply in session.liveliness().get(topics.restarting_any(), timeout=args.timeout):
+            if reply.ok is not None:
+                name = str(reply.ok.key_expr).removeprefix(restart_prefix)
+                print(f"{name:<12} restarting (it died; make logs says why)")
         if "engine" not in names:
             return 1
         try:

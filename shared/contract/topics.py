@@ -19,6 +19,7 @@ argument. The tree (docs/messages.md lists who publishes and who subscribes)::
     <prefix>/sim/world                     → SceneUpdate        queryable (the simulated world)
     <prefix>/sim/world/set                 SceneUpdate → SceneUpdate  queryable (move objects)
     <prefix>/alive/<service>               liveliness token
+    <prefix>/launcher/restarting/<service> liveliness token of the launcher while it restarts one
 """
 
 from __future__ import annotations
@@ -127,3 +128,13 @@ class Topics:
     def alive_any(self) -> str:
         """Liveliness key expression matching every service's token."""
         return self._key("alive", "*")
+
+    def restarting(self, service: str) -> str:
+        """The launcher's liveliness token while it restarts ``service`` (one chunk)."""
+        if "/" in service:
+            raise ValueError(f"service name {service!r}: one chunk, without '/'")
+        return self._key("launcher", "restarting", _check_chunks(service, "service name"))
+
+    def restarting_any(self) -> str:
+        """Liveliness key expression matching every service the launcher is restarting."""
+        return self._key("launcher", "restarting", "*")
