@@ -45,6 +45,7 @@ import numpy as np
 from shared.contract.codec import DecodeError, decode
 from shared.contract.convert import demonstration_from_msg, reference_to_entry, scene_from_msg
 from shared.contract.fields import Array
+from shared.contract.lineage import LineageStamper
 from shared.contract.messages import (
     AdaptedTrajectory,
     DemonstrationMsg,
@@ -116,6 +117,9 @@ class EngineCore:
         # Only the newest robot measurement matters (latest wins): its tool pose and motion.
         self._robot_pose: Array | None = None
         self._robot_moving = False
+        # Every trajectory names this engine session, its number and its converged parent, so
+        # the robot joins a running motion only to trajectories of the same lineage.
+        self.lineage = LineageStamper()
 
     # -- inputs ------------------------------------------------------------------------------
 
@@ -335,7 +339,7 @@ class EngineCore:
             return None
         sim = lo.sim
         residual = sim.residual
-        return AdaptedTrajectory(
+        msg = AdaptedTrajectory(
             demo_name=lo.msg.name,
             times=sim.demonstration.times,
             poses=sim.poses(),
@@ -349,6 +353,7 @@ class EngineCore:
             gripper=sim.demonstration.gripper,
             obstacles=lo.scene.obstacles,
         )
+        return self.lineage.stamp(msg, (lo.msg.name, lo.msg.version, lo.loaded_at))
 
     def current_scene(self) -> SceneUpdate | None:
         """The scene adapted to now, with every reference of the demonstration (missing ones at

@@ -51,7 +51,8 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
     parser.add_argument(
         "--source",
         default=d.source,
-        help="synthetic (the simulated world, default), camera:N, video:PATH or images:DIR",
+        help="synthetic (the simulated world, default), camera:N, video:PATH, images:DIR "
+        "or synthetic:SCENE.yml",
     )
     parser.add_argument(
         "--world", type=Path, default=d.world, help="the simulated world's start (synthetic)"
@@ -135,7 +136,7 @@ def prepare(config: PerceptionConfig) -> Inputs:
         config.lost_after_s,
     )
     spec = parse_source(config.source)
-    if spec.kind != "synthetic":
+    if not spec.world:
         period_s = 1.0 / config.rate_hz if config.rate_hz > 0 else 1.0 / 30.0
         return Inputs(core, file_source(spec, period_s), spec, None)
     start = read_world(config.world)

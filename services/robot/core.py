@@ -15,8 +15,10 @@ Who starts a motion (``task``) and what feeds its watchdog:
   messages (its 1 Hz status heartbeat, its trajectories) feed the watchdog (``follow_watchdog_s``);
 - ``guide``: the simulated hand; nobody remote commands it, so it has no remote watchdog.
 
-During an ``execute`` or ``follow`` motion, a newer converged trajectory of the same
-demonstration retargets the arm: the driver joins it at the sample of the current progress.
+During an ``execute`` or ``follow`` motion, a newer converged trajectory retargets the arm (the
+driver joins it at the sample of the current progress) only if :mod:`.guard` finds it of the
+running trajectory's lineage; anything else is refused as ``lineage`` and the motion goes on
+(a fork stops it). An execute command naming a ``digest`` runs only that trajectory.
 """
 
 from __future__ import annotations
@@ -26,11 +28,14 @@ from collections import Counter
 from dataclasses import dataclass
 from enum import Enum
 
+from shared.contract.fields import Array
+from shared.contract.lineage import short, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand
 from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.robot import DriverState, Motion, ToolTrajectory
 
 from .config import RobotConfig
+from .guard import Guard
 from .recorder import Recorder
 
 Key = tuple[str, int]  # (demo_name, scene_seq) of an AdaptedTrajectory
@@ -58,6 +63,9 @@ class Job:
     generation: int = 0
     command_seq: int | None = None  # the execute command that asked for it
     reply: object | None = None
+    msg: AdaptedTrajectory | None = None  # the engine's message it runs (None: guide, lookup)
+    digest: str | None = None  # of ``msg``; for a lookup, the digest the command named
+    approved: str | None = None  # the digest the execute command approved (its lineage root)
 
 
 @dataclass
@@ -97,6 +105,9 @@ class RobotCore:
         self._engine_fed = -math.inf  # [s, monotonic] last engine message
         self._tripped = False
         self._executing = False  # the driver's motion at the last tick
+        self._held_digest: str | None = None  # the digest the held execute command names
+        self._halt = False  # a fork was seen: the next tick stops the arm
+        self.guard = Guard()
 
     # -- inputs --------------------------------------------------------------------------
 
@@ -116,15 +127,34 @@ class RobotCore:
         self.engine_alive(now)
         if not msg.converged:
             return None
+        digest, fork = self.guard.received(msg)
         run = self.execution.job if self.execution is not None else None
         if self._executing and run is not None:
-            newer = (msg.scene_seq, msg.converged) != (run.scene_seq, run.converged)
-            if run.task != "guide" and msg.demo_name == run.demo_name and newer:
-                return self._job(run.task, msg, retarget=True, command_seq=run.command_seq)
-            return None  # a guiding hand is never interrupted by the engine
+            if run.task == "guide" or digest == run.digest:
+                return None  # a guiding hand is never interrupted by the engine
+            return self._retarget(run, msg, digest, fork)
         if self.config.follow and (run is None or (msg.demo_name, msg.scene_seq) != _key(run)):
-            return self._job("follow", msg)
+            return self._job("follow", msg, digest=digest)
         return None
+
+    def _retarget(
+        self, run: Job, msg: AdaptedTrajectory, digest: str, fork: str | None
+    ) -> Job | None:
+        if run.msg is None or run.digest is None:
+            return None
+        verdict = self.guard.judge(run.msg, run.digest, msg, digest, fork)
+        if not verdict.join:
+            self._halt = self._halt or verdict.halt
+            self.refuse("lineage", verdict.reason or "")
+            return None
+        return self._job(
+            run.task,
+            msg,
+            retarget=True,
+            command_seq=run.command_seq,
+            digest=digest,
+            approved=run.approved,
+        )
 
     def on_command(self, cmd: RobotCommand, now: float) -> Job | None:
         """A stop (None, after :meth:`stop`) or an execute: a job, or None for a renewal."""
@@ -137,13 +167,23 @@ class RobotCore:
         self._command_fed = now
         key = (cmd.demo_name, cmd.scene_seq)
         previous, self._execute_seq = self._execute_seq, cmd.seq
-        if key == self._commanded and 0 < cmd.seq - previous <= RENEWAL_WINDOW:
+        held = (key, cmd.digest) == (self._commanded, self._held_digest)
+        if held and 0 < cmd.seq - previous <= RENEWAL_WINDOW:
             return None  # a renewal: it only feeds the watchdog
-        self._commanded = key
-        latest = self.latest
-        if latest is not None and (latest.demo_name, latest.scene_seq) == key:
-            return self._job("execute", latest, command_seq=cmd.seq)
-        return Job("execute", *key, None, generation=self.generation, command_seq=cmd.seq)
+        self._commanded, self._held_digest = key, cmd.digest
+        found = self.guard.named(cmd, self.latest)
+        if found is not None:
+            msg, digest = found
+            return self._job("execute", msg, command_seq=cmd.seq, digest=digest, approved=digest)
+        return Job(
+            "execute",
+            *key,
+            None,
+            generation=self.generation,
+            command_seq=cmd.seq,
+            digest=cmd.digest,
+            approved=cmd.digest,
+        )
 
     def stop(self) -> None:
         """Drop queued jobs (the adapter stops the driver). The held command stays known, so
@@ -154,15 +194,23 @@ class RobotCore:
     def resolve(self, job: Job, msg: AdaptedTrajectory | None) -> Job | None:
         """A looked-up job with the engine's current trajectory, or None (refused) if that is
         not the one the command named."""
-        if msg is not None and (msg.demo_name, msg.scene_seq) == (job.demo_name, job.scene_seq):
+        digest = None if msg is None else trajectory_digest(msg)
+        # What the command named: the demonstration, the scene and, if given, the content.
+        named = msg is not None and _key(job) == (msg.demo_name, msg.scene_seq)
+        if msg is not None and named and job.digest in (None, digest):
             self.latest = msg
-            return self._job(job.task, msg, command_seq=job.command_seq)
+            return self._job(
+                job.task, msg, command_seq=job.command_seq, digest=digest, approved=digest
+            )
         have = "none" if msg is None else f"{msg.demo_name!r} scene {msg.scene_seq}"
+        wanted = "" if job.digest is None else f" ({short(job.digest)})"
+        got = "" if digest is None or job.digest is None else f" ({short(digest)})"
         self.refuse(
             "unknown_trajectory",
-            f"execute {job.demo_name!r} scene {job.scene_seq}: the engine's trajectory is {have}",
+            f"execute {job.demo_name!r} scene {job.scene_seq}{wanted}: "
+            f"the engine's trajectory is {have}{got}",
         )
-        self._commanded = None
+        self._commanded = self._held_digest = None
         return None
 
     def guide_job(self, name: str, path: ToolTrajectory, reply: object) -> Job:
@@ -193,6 +241,11 @@ class RobotCore:
         if executing != self._executing:
             self._executing = executing
             self.revision += 1
+        if self._halt:
+            self._halt = False
+            if executing:
+                self._executing = False
+                return Tick.TRIP
         if not executing or self.execution is None:
             return Tick.IDLE
         task = self.execution.job.task
@@ -258,6 +311,10 @@ class RobotCore:
             started_by=None if run is None else run.job.command_seq,
             error=self.error,
             errors=dict(self.errors),
+            trajectory_seq=None if run is None or run.job.msg is None else run.job.msg.seq,
+            digest=None if run is None else run.job.digest,
+            approved=None if run is None else run.job.approved,
+            end_pose=None if run is None or run.job.trajectory is None else _end(run.job),
         )
 
     def moving(self, state: DriverState) -> bool:
@@ -276,6 +333,8 @@ class RobotCore:
         msg: AdaptedTrajectory,
         retarget: bool = False,
         command_seq: int | None = None,
+        digest: str | None = None,
+        approved: str | None = None,
     ) -> Job:
         return Job(
             task,
@@ -286,11 +345,20 @@ class RobotCore:
             retarget=retarget,
             generation=self.generation,
             command_seq=command_seq,
+            msg=msg,
+            digest=trajectory_digest(msg) if digest is None else digest,
+            approved=approved,
         )
 
 
 def _key(job: Job) -> tuple[str, int | None]:
     return (job.demo_name, job.scene_seq)
+
+
+def _end(job: Job) -> Array:
+    assert job.trajectory is not None
+    end: Array = job.trajectory.poses[-1]
+    return end
 
 
 def _elapsed(state: DriverState, run: Execution) -> float | None:

@@ -18,7 +18,8 @@ from shared.perception.extrinsics import parse_extrinsics
 from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PerceptionResult, PipelineConfig
 from shared.perception.records import result_to_json, result_to_scene
-from shared.perception.sources import ImageFolder, guess_kind, open_source
+from shared.perception.source_kinds import guess_kind, open_source
+from shared.perception.sources import ImageFolder
 
 from .console import UsageError, emit, warn
 from .registry import Command

@@ -29,6 +29,17 @@ def _set(obj: object, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
 
+_HEX = frozenset("0123456789abcdef")
+
+
+def digest_field(value: Any, path: str, *, allow_empty: bool = False) -> str:
+    """A SHA-256 digest as 64 lower-case hex characters (``""`` too if ``allow_empty``)."""
+    text = f.text(value, path, allow_empty=allow_empty)
+    if text and (len(text) != 64 or not set(text) <= _HEX):
+        raise InvalidMessage(f"{path}: expected 64 lower-case hex characters (SHA-256)")
+    return text
+
+
 @dataclass(frozen=True, eq=False)
 class ReferenceEntry:
     """An object or marker in a scene: its pose and bounding-sphere radius [m]."""
@@ -179,11 +190,22 @@ class AdaptedTrajectory:
     gripper: Array | None = None  # (n,) as in the demonstration
     # The scene's obstacles it was adapted around: the robot keeps the whole arm clear of them.
     obstacles: tuple[ReferenceEntry, ...] = ()
+    # Its lineage (shared.contract.lineage; None from engines that predate it): the engine
+    # process's random id, its number in that session, the digest of its converged parent.
+    session: str | None = None
+    seq: int | None = None  # ≥ 1
+    parent: str | None = None  # a digest, or "" for the first ones after a load
 
     def __post_init__(self) -> None:
         _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
         _trajectory(self, self.times, self.poses, self.gripper)
         _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
+        if self.session is not None:
+            _set(self, "session", f.text(self.session, "session"))
+        if self.seq is not None:
+            _set(self, "seq", f.integer(self.seq, "seq", minimum=1))
+        if self.parent is not None:
+            _set(self, "parent", digest_field(self.parent, "parent", allow_empty=True))
         _set(self, "iteration", f.integer(self.iteration, "iteration"))
         _set(self, "energy", f.real(self.energy, "energy", minimum=0.0))
         _set(self, "residual", f.real(self.residual, "residual", minimum=0.0))
@@ -268,7 +290,10 @@ class RobotCommand:
 
     ``execute`` names the trajectory by the demonstration and the scene it answers
     (``demo_name``, ``scene_seq`` of an :class:`AdaptedTrajectory`), so the driver runs exactly
-    the trajectory the operator saw, not whatever arrived last.
+    the trajectory the operator saw, not whatever arrived last. ``digest`` (optional, added in
+    version 1, :func:`shared.contract.lineage.trajectory_digest`) and ``trajectory_seq`` (the
+    trajectory's ``seq``) pin it down to its content: the robot runs only a trajectory with that
+    digest, and joins a running motion only to trajectories of its lineage.
     """
 
     SCHEMA: ClassVar[str] = "pbd.robot_command/1"
@@ -279,6 +304,8 @@ class RobotCommand:
     source_time: float  # [s]
     demo_name: str | None = None
     scene_seq: int | None = None
+    digest: str | None = None  # SHA-256 hex of the approved trajectory; None: any with that name
+    trajectory_seq: int | None = None  # its AdaptedTrajectory.seq, None: not stamped or not known
 
     def __post_init__(self) -> None:
         if self.action not in self.ACTIONS:
@@ -291,6 +318,12 @@ class RobotCommand:
             _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
         if self.scene_seq is not None:
             _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
+        if self.digest is not None:
+            _set(self, "digest", digest_field(self.digest, "digest"))
+        if self.trajectory_seq is not None:
+            _set(
+                self, "trajectory_seq", f.integer(self.trajectory_seq, "trajectory_seq", minimum=1)
+            )
 
 
 @dataclass(frozen=True, eq=False)

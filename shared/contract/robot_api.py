@@ -17,8 +17,8 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from . import fields as f
-from .fields import InvalidMessage
-from .messages import ReferenceEntry
+from .fields import Array, InvalidMessage
+from .messages import ReferenceEntry, digest_field
 
 
 def _set(obj: object, name: str, value: Any) -> None:
@@ -60,6 +60,13 @@ class RobotStatus:
     started_by: int | None = None  # seq of the execute command that started the motion
     error: str | None = None
     errors: Mapping[str, int] = field(default_factory=dict)
+    # What runs (or ran last), optional, added in version 1 (shared.contract.lineage): the
+    # executed trajectory's seq and digest, the digest the execute command approved (the same
+    # unless it was joined to a newer trajectory of the approved one's lineage), its end pose.
+    trajectory_seq: int | None = None
+    digest: str | None = None
+    approved: str | None = None
+    end_pose: Array | None = None  # (7,) the executed trajectory's last pose, world frame
 
     def __post_init__(self) -> None:
         if self.motion not in self.MOTIONS:
@@ -76,6 +83,13 @@ class RobotStatus:
         for name in ("progress", "duration"):
             if getattr(self, name) is not None:
                 _set(self, name, f.real(getattr(self, name), name))
+        if self.trajectory_seq is not None:
+            _set(self, "trajectory_seq", f.integer(self.trajectory_seq, "trajectory_seq"))
+        for name in ("digest", "approved"):
+            if getattr(self, name) is not None:
+                _set(self, name, digest_field(getattr(self, name), name))
+        if self.end_pose is not None:
+            _set(self, "end_pose", f.poses(self.end_pose, "end_pose", rows=False))
         counts = {
             f.text(k, "errors key"): f.integer(v, f"errors[{k!r}]")
             for k, v in dict(self.errors).items()

@@ -5,6 +5,7 @@ RGB-D camera; this package does that with OpenCV's ArUco module. The pieces, one
 
 - :mod:`.sources` — frame sources (V4L2 camera, video file, image folder) behind
   :class:`FrameSource`; :mod:`.synthetic` renders simulated markers (:mod:`.render`);
+  :mod:`.source_kinds` is the one registry of kinds (``SOURCE_KINDS``, ``open_source``);
 - :mod:`.camera` (intrinsics, OpenCV calibration YAML), :mod:`.extrinsics` (camera pose in the
   base frame), :mod:`.markermap` (marker → reference map);
 - :mod:`.detect` + :mod:`.edges` (markers and sub-pixel corners), :mod:`.solve` (pose and planar
@@ -29,15 +30,8 @@ from .pipeline import (
 )
 from .records import result_to_json, result_to_scene
 from .smoothing import FilterConfig, PoseFilter
-from .sources import (
-    SOURCE_KINDS,
-    Frame,
-    FrameSource,
-    ImageFolder,
-    V4L2Camera,
-    VideoFile,
-    open_source,
-)
+from .source_kinds import SOURCE_KINDS, open_source
+from .sources import Frame, FrameSource, ImageFolder, V4L2Camera, VideoFile
 from .synthetic import SyntheticCamera
 
 __all__ = [

@@ -1,13 +1,17 @@
 """Frame sources: where images come from, behind one small interface.
 
 A :class:`FrameSource` is opened, read frame by frame until it returns None (end of stream) and
-closed; it is a context manager and an iterator. Kinds, in :data:`SOURCE_KINDS`:
+closed; it is a context manager and an iterator. This module holds the interface and the sources
+of devices and files:
 
-- ``camera``: a V4L2 device by index (``/dev/video<i>``), stamped with the wall clock on arrival;
-- ``video``: a video file, stamped ``index / fps`` (the file's frame rate);
-- ``images``: a folder of images in name order, or one image file, stamped ``index · period_s``;
-- ``synthetic`` (:mod:`shared.perception.synthetic`): rendered markers, from a YAML scene file
-  (``.yml``/``.yaml``) or built in code.
+- :class:`V4L2Camera`: a V4L2 device by index (``/dev/video<i>``), stamped with the wall clock on
+  arrival;
+- :class:`VideoFile`: a video file, stamped ``index / fps`` (the file's frame rate);
+- :class:`ImageFolder`: a folder of images in name order, or one image file, stamped
+  ``index · period_s``.
+
+The synthetic camera is :mod:`.synthetic`; which kind a location string names, and the one
+registry of kinds that ``pbd perceive`` and the perception service share, is :mod:`.source_kinds`.
 
 Timestamps [s] are taken at the source so that smoothing sees the real spacing of frames. An
 image folder can carry depth: a sibling file of the same stem in ``depth_dir`` (``.npy`` in metres
@@ -18,7 +22,7 @@ from __future__ import annotations
 
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
@@ -110,7 +114,7 @@ class V4L2Camera(FrameSource):
         if self.width and self.height:
             capture.set(cv2.CAP_PROP_FRAME_WIDTH, self.width)
             capture.set(cv2.CAP_PROP_FRAME_HEIGHT, self.height)
-        self._capture = capture
+        self._capture, self._count = capture, 0
 
     def read(self) -> Frame | None:
         if self._capture is None:
@@ -230,53 +234,15 @@ class ImageFolder(FrameSource):
         return None
 
     def read(self) -> Frame | None:
+        """The next image; a corrupt one raises :class:`FrameError` once and the next read
+        takes the file after it (a service reading at frame rate does not retry it forever)."""
         if self._count >= len(self._files):
             return None
-        path = self._files[self._count]
+        index = self._count
+        path = self._files[index]
+        self._count += 1  # past this file even when it is corrupt
         image = read_image(path)
-        frame = Frame(
-            image, self._count * self.period_s, self._count, str(path), self._depth_for(path)
-        )
-        self._count += 1
-        return frame
+        return Frame(image, index * self.period_s, index, str(path), self._depth_for(path))
 
     def close(self) -> None:
         self._files = []
-
-
-def _synthetic(location: str) -> FrameSource:
-    from .synthetic import read_synthetic_scene  # it builds on this module
-
-    return read_synthetic_scene(location)
-
-
-#: Sources that a single string names (a device index, a path), by kind.
-SOURCE_KINDS: dict[str, Callable[[str], FrameSource]] = {
-    "camera": lambda location: V4L2Camera(int(location)),
-    "video": VideoFile,
-    "images": ImageFolder,
-    "synthetic": _synthetic,
-}
-
-
-def guess_kind(location: str) -> str:
-    """``camera`` for a number, ``images`` for a folder or an image file, ``synthetic`` for a
-    YAML scene, else ``video``."""
-    if location.isdigit():
-        return "camera"
-    path = Path(location)
-    if path.suffix.lower() in (".yml", ".yaml"):
-        return "synthetic"
-    if path.is_dir() or path.suffix.lower() in IMAGE_SUFFIXES:
-        return "images"
-    return "video"
-
-
-def open_source(location: str, kind: str | None = None) -> FrameSource:
-    """An unopened source for ``location`` of ``kind`` (guessed when None)."""
-    kind = guess_kind(location) if kind is None else kind
-    if kind not in SOURCE_KINDS:
-        raise SourceUnavailable(
-            location, None, f"unknown source kind {kind!r} (known: {sorted(SOURCE_KINDS)})"
-        )
-    return SOURCE_KINDS[kind](location)

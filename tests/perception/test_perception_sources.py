@@ -1,119 +1,19 @@
-"""Frame sources: one contract for every kind, a video round trip, and the errors of bad input."""
+"""Frame sources: what each kind does beyond the contract (test_source_contract.py), and the errors
+of bad input."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
 import yaml
-from perception_fixtures import (
-    CAMERA,
-    markers,
-    overhead_camera,
-    reference_map,
-    table_pose,
-    write_camera,
-    write_image,
-)
+from perception_fixtures import write_image
 
 from shared.perception.errors import FrameError, PerceptionError, SourceUnavailable
-from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
-from shared.perception.render import render
-from shared.perception.sources import (
-    FrameSource,
-    ImageFolder,
-    V4L2Camera,
-    VideoFile,
-    guess_kind,
-    open_source,
-)
-from shared.perception.synthetic import SyntheticCamera
-
-FRAMES = 3
-TRUTH = table_pose(0.45, 0.0, 0.4)
-CAMERA_POSE = overhead_camera(0.6, tilt_deg=20.0)
-
-
-def _images() -> list[np.ndarray]:
-    rng = np.random.default_rng(3)
-    scene = markers({1: TRUTH})
-    return [
-        render(CAMERA, CAMERA_POSE, scene, blur_px=0.6, noise=2.0, rng=rng) for _ in range(FRAMES)
-    ]
-
-
-def _video(path: Path, fps: float = 10.0) -> Path:
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"MJPG"), fps, CAMERA.size)
-    assert writer.isOpened()
-    for image in _images():
-        writer.write(image)
-    writer.release()
-    return path
-
-
-def _folder(path: Path) -> Path:
-    path.mkdir()
-    for i, image in enumerate(_images()):
-        write_image(path / f"{i:04d}.png", image)
-    return path
-
-
-def _synthetic(_: Path) -> FrameSource:
-    return SyntheticCamera(CAMERA, CAMERA_POSE, markers({1: TRUTH}), frames=FRAMES, fps=10.0)
-
-
-def _synthetic_file(tmp_path: Path) -> FrameSource:
-    write_camera(tmp_path / "cam.yml")
-    doc = {
-        "camera": "cam.yml",
-        "extrinsics": CAMERA_POSE.tolist(),
-        "markers": [{"marker": 1, "size": 0.05, "pose": TRUTH.tolist()}],
-        "frames": FRAMES,
-        "fps": 10,
-        "noise": 2.0,
-        "blur_px": 0.6,
-    }
-    (tmp_path / "sim.yaml").write_text(yaml.safe_dump(doc), encoding="utf-8")
-    return open_source(str(tmp_path / "sim.yaml"))
-
-
-MAKERS: dict[str, Callable[[Path], FrameSource]] = {
-    "video": lambda tmp: VideoFile(_video(tmp / "clip.avi")),
-    "images": lambda tmp: ImageFolder(_folder(tmp / "frames"), period_s=0.1),
-    "synthetic": _synthetic,
-    "synthetic-file": _synthetic_file,
-}
-
-
-@pytest.mark.parametrize("kind", MAKERS)
-def test_every_source_keeps_the_contract(kind: str, tmp_path: Path) -> None:
-    source = MAKERS[kind](tmp_path)
-    pipeline = PerceptionPipeline(PipelineConfig(CAMERA, reference_map([1]), CAMERA_POSE))
-    with source:
-        frames = list(source)
-        assert source.read() is None  # the end stays the end
-    source.close()  # closing twice is harmless
-
-    assert [f.index for f in frames] == list(range(FRAMES))
-    assert [f.stamp for f in frames] == pytest.approx([0.0, 0.1, 0.2])
-    for frame in frames:
-        assert frame.image.shape == (CAMERA.height, CAMERA.width, 3)
-        assert frame.image.dtype == np.uint8
-        (estimate,) = pipeline.process(frame).references
-        assert estimate.seen and estimate.pose is not None
-        assert np.linalg.norm(estimate.pose[:3] - TRUTH[:3]) < 0.003  # MJPG included
-
-
-def test_reopening_a_source_starts_over(tmp_path: Path) -> None:
-    source = VideoFile(_video(tmp_path / "clip.avi"))
-    with source:
-        first = [f.index for f in source]
-    with source:
-        again = [f.index for f in source]
-    assert first == again == list(range(FRAMES))
+from shared.perception.source_kinds import guess_kind, open_source
+from shared.perception.sources import ImageFolder, V4L2Camera, VideoFile
 
 
 def test_image_folder_reads_in_name_order_with_depth(tmp_path: Path) -> None:
@@ -179,3 +79,25 @@ def test_bad_synthetic_scene_names_the_field(tmp_path: Path) -> None:
     path.write_text(yaml.safe_dump(doc), encoding="utf-8")
     with pytest.raises(PerceptionError, match=r"sim.yml: extrinsics: a pose is 7 numbers"):
         open_source(str(path))
+
+
+def test_a_corrupt_image_is_raised_once_and_the_folder_reads_on(tmp_path: Path) -> None:
+    # A service reads at frame rate: a folder that raised for the same file on every read would
+    # never get past it.
+    write_image(tmp_path / "a.png", np.zeros((4, 5, 3), np.uint8))
+    (tmp_path / "b.png").write_bytes(b"not an image")
+    write_image(tmp_path / "c.png", np.zeros((4, 5, 3), np.uint8))
+    with ImageFolder(tmp_path) as source:
+        first = source.read()
+        with pytest.raises(FrameError, match=r"b\.png"):
+            source.read()
+        last = source.read()
+        assert source.read() is None
+    assert first is not None and last is not None
+    assert (first.index, last.index) == (0, 2)
+    assert Path(last.source).name == "c.png"
+
+
+def test_a_location_the_kind_cannot_take_is_refused() -> None:
+    with pytest.raises(SourceUnavailable, match="front: not a location of kind camera: camera:N"):
+        open_source("front", "camera")

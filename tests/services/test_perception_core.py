@@ -145,6 +145,7 @@ def test_world_files_are_checked(tmp_path: Path) -> None:
         ("camera:0", SourceSpec("camera", "0")),
         ("video:a:b.mp4", SourceSpec("video", "a:b.mp4")),
         ("images:shots/", SourceSpec("images", "shots/")),
+        ("synthetic:scene.yml", SourceSpec("synthetic", "scene.yml")),
     ],
 )
 def test_source_specs(text: str, spec: SourceSpec) -> None:
@@ -152,7 +153,7 @@ def test_source_specs(text: str, spec: SourceSpec) -> None:
     assert str(spec) == text
 
 
-@pytest.mark.parametrize("text", ["webcam", "camera", "camera:front", "synthetic:x.yml", "video:"])
+@pytest.mark.parametrize("text", ["webcam", "camera", "camera:front", "synthetic:", "video:"])
 def test_bad_source_specs_say_what_to_write(text: str) -> None:
     with pytest.raises(ValueError, match="--source"):
         parse_source(text)

@@ -8,6 +8,7 @@ import pytest
 from services.robot.config import RobotConfig
 from services.robot.core import Job, RobotCore, Tick
 from services.robot.recorder import Recorder, TeachError
+from shared.contract.lineage import LineageStamper
 from shared.contract.messages import AdaptedTrajectory, RobotCommand
 from shared.robot import DriverState, Motion, ToolTrajectory
 
@@ -18,8 +19,11 @@ def state(t: float, motion: Motion = Motion.EXECUTING, pose: np.ndarray = POSE) 
     return DriverState(np.zeros(7), pose, 0.0, t, motion, None, None)
 
 
-def trajectory(seq: int, converged: bool = True, name: str = "d") -> AdaptedTrajectory:
+def trajectory(
+    seq: int, converged: bool = True, name: str = "d", dz: float = 0.0
+) -> AdaptedTrajectory:
     poses = np.tile(POSE, (3, 1))
+    poses[-1, 2] += dz  # [m] a different end: a different digest
     return AdaptedTrajectory(name, np.arange(3.0), poses, 1, 0.0, 0.0, converged, seq, 1.0, 1.0)
 
 
@@ -71,10 +75,11 @@ def test_guiding_has_no_remote_watchdog_and_is_not_retargeted() -> None:
 
 def test_follow_runs_each_converged_scene_once_and_retargets_to_newer_ones() -> None:
     core = RobotCore(RobotConfig(follow=True, follow_watchdog_s=3.0))
-    assert core.on_trajectory(trajectory(1, converged=False), 0.0) is None
-    job = run(core, core.on_trajectory(trajectory(1), 0.0), 0.0)
+    engine = LineageStamper()
+    assert core.on_trajectory(engine.stamp(trajectory(1, converged=False), "d"), 0.0) is None
+    job = run(core, core.on_trajectory(engine.stamp(trajectory(1), "d"), 0.0), 0.0)
     assert job.task == "follow"
-    newer = core.on_trajectory(trajectory(2), 1.0)
+    newer = core.on_trajectory(engine.stamp(trajectory(2, dz=0.01), "d"), 1.0)
     assert newer is not None and newer.retarget
     assert core.tick(state(3.9), 3.9) is Tick.FEED  # 2.9 s after the engine's last message
     core.tick(state(4.0, Motion.FINISHED), 4.0)
