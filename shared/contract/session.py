@@ -22,6 +22,9 @@ from typing import Any, cast
 
 import zenoh
 
+from shared.security.identity import Identity
+from shared.security.profiles import apply_identity, secure_profile
+
 from .codec import DecodeError, M, Message, decode, encode
 from .messages import ErrorReply
 
@@ -68,15 +71,20 @@ def load_config(
     listen: Sequence[str] = (),
     connect: Sequence[str] = (),
     connect_timeout_s: float | None = None,
+    identity: Path | None = None,
 ) -> zenoh.Config:
     """A Zenoh config from a profile name (``"hub"``, ``"client"``) or a json5 file path.
 
     ``listen``/``connect`` replace the file's endpoints (e.g. ``tcp/127.0.0.1:7448``).
     ``connect_timeout_s`` bounds how long a client waits for the hub before :func:`zenoh.open`
-    fails [s]; None keeps the profile's (the client profile waits forever).
+    fails [s]; None keeps the profile's (the client profile waits forever). ``identity`` (a
+    directory of ``pbd secure init``) selects the profile's TLS counterpart
+    (``hub-secure``, ``client-secure``) and its certificate (docs/security.md); a plain
+    ``tcp/`` endpoint is then refused with :class:`~shared.security.identity.SecurityError`.
     """
     if isinstance(profile, str) and profile in PROFILES:
-        path = DEPLOY_ZENOH / f"{profile}.json5"
+        name = profile if identity is None else secure_profile(profile)
+        path = DEPLOY_ZENOH / f"{name}.json5"
     else:
         path = Path(profile)
     if not path.is_file():
@@ -88,6 +96,8 @@ def load_config(
         config.insert_json5("connect/endpoints", json.dumps(list(connect)))
     if connect_timeout_s is not None:
         config.insert_json5("connect/timeout_ms", json.dumps(int(connect_timeout_s * 1000)))
+    if identity is not None:
+        apply_identity(config, Identity(identity))
     return config
 
 
@@ -157,11 +167,17 @@ def wait_for_router(session: zenoh.Session, timeout_s: float, poll_s: float = 0.
 
 
 def open_client(
-    connect: Sequence[str], connect_timeout_s: float | None, stop: threading.Event
+    connect: Sequence[str],
+    connect_timeout_s: float | None,
+    stop: threading.Event,
+    identity: Path | None = None,
 ) -> zenoh.Session | None:
     """A service's client session of the hub at ``connect`` (empty: the client profile's
-    default), opened as :func:`open_unless_stopped` does; None when ``stop`` came first."""
-    config = load_config("client", connect=connect, connect_timeout_s=connect_timeout_s)
+    default), opened as :func:`open_unless_stopped` does; None when ``stop`` came first.
+    With ``identity`` the session is TLS with that certificate (:func:`load_config`)."""
+    config = load_config(
+        "client", connect=connect, connect_timeout_s=connect_timeout_s, identity=identity
+    )
     return open_unless_stopped(config, stop)
 
 

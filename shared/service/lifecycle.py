@@ -11,6 +11,7 @@ import argparse
 import logging
 import signal
 import threading
+from pathlib import Path
 from types import FrameType
 
 
@@ -37,7 +38,7 @@ def configure_logging(level: str = "INFO") -> None:
 
 def add_client_arguments(parser: argparse.ArgumentParser, prefix_default: str) -> None:
     """The options every client service takes: ``--connect`` (repeatable), ``--prefix``,
-    ``--connect-timeout`` [s] and ``--log-level``."""
+    ``--connect-timeout`` [s], ``--identity`` and ``--log-level``."""
     parser.add_argument(
         "--connect",
         action="append",
@@ -53,5 +54,13 @@ def add_client_arguments(parser: argparse.ArgumentParser, prefix_default: str) -
         default=None,
         metavar="SECONDS",
         help="give up if the hub is not reachable within this time (default: wait forever)",
+    )
+    parser.add_argument(
+        "--identity",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="this service's identity (pbd secure init): TLS to the secure hub with its "
+        "certificate; none: plain TCP (docs/security.md)",
     )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
