@@ -14,6 +14,7 @@ the Zenoh service gives it a single worker thread. No Zenoh here: this class is 
 from __future__ import annotations
 
 import dataclasses
+import logging
 import sqlite3
 import time
 from dataclasses import dataclass
@@ -21,7 +22,11 @@ from pathlib import Path
 
 from shared.contract.codec import decode, encode
 from shared.contract.demostore_api import DemoInfo
+from shared.contract.fields import InvalidMessage
+from shared.contract.limits import MAX_INT
 from shared.contract.messages import DemonstrationMsg
+
+log = logging.getLogger("services.demostore")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS demo_versions (
@@ -112,6 +117,9 @@ class DemoStore:
 
     def get(self, name: str, version: int | None = None) -> StoredDemo:
         """The latest live version of ``name``, or the given one; raises DemoNotFound."""
+        if version is not None and not 1 <= version <= MAX_INT:
+            # SQLite's INTEGER is int64: a larger number would raise OverflowError, not miss.
+            raise DemoNotFound(f"demonstration {name!r} has no version {version}")
         sql = "SELECT name, version, created_at, payload FROM demo_versions "
         if version is None:
             sql += "WHERE name = ? AND deleted = 0 ORDER BY version DESC LIMIT 1"
@@ -140,7 +148,17 @@ class DemoStore:
             " WHERE deleted = 0 GROUP BY name) AS c ON d.name = c.name AND d.version = c.v "
             "ORDER BY d.name"
         ).fetchall()
-        return [DemoInfo(name=n, latest_version=v, versions=c, created_at=t) for n, v, c, t in rows]
+        infos = []
+        for name, version, count, created in rows:
+            try:
+                infos.append(
+                    DemoInfo(name, latest_version=version, versions=count, created_at=created)
+                )
+            except InvalidMessage as exc:
+                # A name stored before names were checked (a control character, a path): left
+                # out of the list, which must not fail for all the others because of it.
+                log.warning("catalogue: skipping a stored name: %s", exc)
+        return infos
 
     def delete(self, name: str, version: int | None = None) -> list[int]:
         """Mark ``name`` (every version, or just ``version``) deleted; return those versions.

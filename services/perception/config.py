@@ -8,6 +8,8 @@ from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
 
+from .core import LOST_AFTER_S
+
 #: The default files: the bundled example's camera, marker map and simulated world.
 DEPLOY = Path(__file__).resolve().parents[2] / "deploy" / "perception"
 
@@ -27,6 +29,8 @@ class PerceptionConfig:
         deadband_m, deadband_rad: a scene update is published when a reference moved farther
             than this [m] or turned more than this [rad] since the last one (or appeared):
             the engine re-adapts on every update, and must not chase pixel noise.
+        lost_after_s: a reference not seen for longer than this is reported lost [s]
+            (docs/perception.md, "Lost references"); at least two frame periods.
         connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
         prefix: topic prefix of the system.
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
@@ -45,6 +49,7 @@ class PerceptionConfig:
     rate_hz: float = 15.0
     deadband_m: float = 0.001
     deadband_rad: float = math.radians(0.5)
+    lost_after_s: float = LOST_AFTER_S
     connect: tuple[str, ...] = ()
     prefix: str = DEFAULT_PREFIX
     connect_timeout_s: float | None = None
@@ -53,3 +58,16 @@ class PerceptionConfig:
     run_id: str | None = None
     recordings: Path = Path("recordings")
     viewer: str | None = None
+
+
+def lost_after_error(lost_after_s: float, rate_hz: float) -> str | None:
+    """Why ``--lost-after`` is unusable at ``--rate-hz``, or None: the timer can only tell a lost
+    reference from one missed in a single frame if it spans at least two frame periods."""
+    if not math.isfinite(lost_after_s) or lost_after_s <= 0.0:
+        return f"--lost-after: must be a time > 0 s, got {lost_after_s:g}"
+    if rate_hz > 0.0 and lost_after_s < 2.0 / rate_hz:
+        return (
+            f"--lost-after: {lost_after_s:g} s is less than two frames at --rate-hz {rate_hz:g} "
+            f"(at least {2.0 / rate_hz:g} s): every reference would be lost between two frames"
+        )
+    return None

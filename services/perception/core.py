@@ -16,6 +16,13 @@ left out, because the engine resets a reference missing from an update to its *d
 (``missing_reference``), which would silently move an object that merely left the view.
 References never seen are left out (the engine keeps their demonstrated poses).
 
+Lost references (:mod:`shared.perception.lost`). A reference not seen for longer than
+``lost_after_s`` is *lost*: its ``Observation`` says so every frame, and the scene update lists
+it in ``lost`` with the time it was last seen (or None: never seen), at its last pose. The set of
+lost references changing is a change of the scene, published at once, so the engine can tell
+the robot that its plan rests on an object nobody sees. When frames stop coming altogether (the
+camera failed), :meth:`PerceptionCore.tick` runs the same timer on the wall clock.
+
 Refused frames are counted by kind in :attr:`PerceptionCore.errors` instead of being raised:
 ``bad_frame`` (corrupt image, wrong size), ``source`` (the source stopped delivering; counted by
 the service), ``internal`` (a bug; counted by the service).
@@ -28,11 +35,13 @@ import statistics
 import threading
 import time
 from collections import Counter, deque
+from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
 from shared.contract.messages import (
+    LostReference,
     Observation,
     ReferenceEntry,
     ReferencePoses,
@@ -40,6 +49,7 @@ from shared.contract.messages import (
 )
 from shared.perception.errors import FrameError
 from shared.perception.frames import Array
+from shared.perception.lost import LostTimer
 from shared.perception.pipeline import PerceptionPipeline, PerceptionResult
 from shared.perception.sources import Frame
 
@@ -52,12 +62,18 @@ class FrameOutcome:
     scene: SceneUpdate | None = None
     error: str | None = None
     result: PerceptionResult | None = None  # the pipeline's output (for the recording)
+    notes: tuple[str, ...] = ()  # references lost or found again by this frame (for the log)
 
 
 def angle_between(q1: Array, q2: Array) -> float:
     """The rotation angle [rad] between two unit quaternions (xyzw), in [0, π]."""
     dot = min(1.0, abs(float(np.dot(q1, q2))))
     return 2.0 * math.acos(dot)
+
+
+#: A reference unseen for longer than this is lost [s]: 15 frames at the service's 15 Hz, so a
+#: marker missed in a few frames (blur, a hand passing) is not, and the robot hears within ~1 s.
+LOST_AFTER_S = 1.0
 
 
 class PerceptionCore:
@@ -69,9 +85,13 @@ class PerceptionCore:
         pipeline: PerceptionPipeline,
         deadband_m: float = 0.001,
         deadband_rad: float = math.radians(0.5),
+        lost_after_s: float = LOST_AFTER_S,
     ) -> None:
         self.pipeline = pipeline
         self.deadband_m, self.deadband_rad = deadband_m, deadband_rad
+        self.lost = LostTimer(pipeline.config.references.reference_ids, lost_after_s)
+        self._lost_published: Mapping[str, float | None] = {}  # lost in the last scene update
+        self._lost_noted: frozenset[str] = frozenset()  # lost as last logged
         self.errors: Counter[str] = Counter()
         self.frames = 0  # frames processed (the ReferencePoses seq)
         self.scene_seq = 0  # SceneUpdate.seq of the last update
@@ -103,18 +123,60 @@ class PerceptionCore:
         self.frames += 1
         # The pipeline stamps in the source's clock (seconds since the start for a video).
         offset = source_time - frame.stamp
+        detected = (r.reference_id for r in result.references if r.observation is not None)
+        self.lost.observe(detected, source_time)
+        lost = self.lost.lost(source_time)
         return FrameOutcome(
-            self._poses(result, source_time, offset), self._scene(result, source_time), None, result
+            self._poses(result, source_time, offset, lost),
+            self._scene(result, source_time, lost),
+            None,
+            result,
+            self._notes(lost, source_time),
         )
 
-    def _poses(self, result: PerceptionResult, source_time: float, offset: float) -> ReferencePoses:
+    def tick(self, now: float) -> FrameOutcome:
+        """No frame came (the source failed or stalls): a scene update if references became
+        lost by Unix time ``now`` [s], else nothing."""
+        lost = self.lost.lost(now)
+        scene = None
+        if self._published and lost.keys() != self._lost_published.keys():
+            scene = self._publish(dict(self._published), lost, now)
+        return FrameOutcome(scene=scene, notes=self._notes(lost, now))
+
+    def _poses(
+        self,
+        result: PerceptionResult,
+        source_time: float,
+        offset: float,
+        lost: Mapping[str, float | None],
+    ) -> ReferencePoses:
         observations = tuple(
             Observation(
-                r.reference_id, r.seen, r.pose, None if r.stamp is None else r.stamp + offset
+                r.reference_id,
+                r.seen,
+                r.pose,
+                None if r.stamp is None else r.stamp + offset,
+                lost=r.reference_id in lost,
             )
             for r in result.references
         )
         return ReferencePoses(observations, source_time, self.frames)
+
+    def _notes(self, lost: Mapping[str, float | None], now: float) -> tuple[str, ...]:
+        """One line per reference lost or found since the last call."""
+        ids = frozenset(lost)
+        if ids == self._lost_noted:
+            return ()
+        notes = []
+        for ref in sorted(ids - self._lost_noted):
+            seen_at = lost[ref]
+            if seen_at is None:
+                notes.append(f"{ref} lost: never seen in {self.lost.lost_after_s:g} s")
+            else:
+                notes.append(f"{ref} lost: not seen for {now - seen_at:.1f} s")
+        notes.extend(f"{ref} seen again" for ref in sorted(self._lost_noted - ids))
+        self._lost_noted = ids
+        return tuple(notes)
 
     def _changed(self, known: dict[str, Array]) -> bool:
         if known.keys() != self._published.keys():
@@ -127,18 +189,29 @@ class PerceptionCore:
                 return True
         return False
 
-    def _scene(self, result: PerceptionResult, source_time: float) -> SceneUpdate | None:
+    def _scene(
+        self, result: PerceptionResult, source_time: float, lost: Mapping[str, float | None]
+    ) -> SceneUpdate | None:
         known = {r.reference_id: r.pose for r in result.references if r.pose is not None}
         if not known:
             return None
         wanted = self._wanted.is_set()
-        if not wanted and not self._changed(known):
+        changed = self._changed(known) or lost.keys() != self._lost_published.keys()
+        if not wanted and not changed:
             return None
         self._wanted.clear()
+        return self._publish(known, lost, source_time)
+
+    def _publish(
+        self, known: dict[str, Array], lost: Mapping[str, float | None], source_time: float
+    ) -> SceneUpdate:
+        """The next scene update: ``known`` poses, ``lost`` references; remembered as published."""
         self._published = {ref: pose.copy() for ref, pose in known.items()}
+        self._lost_published = dict(lost)
         self.scene_seq += 1
         refs = tuple(ReferenceEntry(ref, pose, self._radius[ref]) for ref, pose in known.items())
-        return SceneUpdate(references=refs, source_time=source_time, seq=self.scene_seq)
+        gone = tuple(LostReference(ref, seen_at) for ref, seen_at in lost.items())
+        return SceneUpdate(references=refs, source_time=source_time, seq=self.scene_seq, lost=gone)
 
     def summary(self) -> str:
         """One line for the log: frames, processing time, updates, refusals."""

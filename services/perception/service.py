@@ -29,7 +29,7 @@ from shared.perception.sources import Frame, FrameSource
 from shared.service import Throttle, reply
 
 from .config import PerceptionConfig
-from .core import PerceptionCore
+from .core import FrameOutcome, PerceptionCore
 from .recording import PerceptionRecording
 from .simworld import SimWorld, UnknownObject
 from .sources import SourceSpec
@@ -138,6 +138,7 @@ class PerceptionService:
                     bad_in_a_row = 0 if self._handle(frame) else bad_in_a_row + 1
                 else:
                     bad_in_a_row += 1
+                    self._tick()
             except EndOfStream:
                 log.info("%s: end of stream; no more poses. %s", self.spec, self.core.summary())
                 return
@@ -187,7 +188,20 @@ class PerceptionService:
         outcome = self.core.handle_frame(frame, stamp)
         if outcome.error is not None:
             self._throttle.warn("bad_frame", outcome.error)
+            self._tick()
             return False
+        self._publish(outcome)
+        if self.recording is not None and outcome.result is not None:
+            self.recording.frame(frame.image, outcome.result, stamp)  # after publishing
+        return True
+
+    def _tick(self) -> None:
+        """No usable frame: run the lost timer on the wall clock (a failed camera loses all)."""
+        self._publish(self.core.tick(time.time()))
+
+    def _publish(self, outcome: FrameOutcome) -> None:
+        for note in outcome.notes:  # a reference lost or found again: worth a line each time
+            log.warning("%s", note)
         if outcome.poses is not None:
             self._poses_pub.put(encode(outcome.poses))
         if outcome.scene is not None:
@@ -195,9 +209,6 @@ class PerceptionService:
             if not has_subscribers(self._scene_pub):
                 # Nobody heard it (no engine yet, or its subscriber not routed): say it again.
                 self.core.request_scene()
-        if self.recording is not None and outcome.result is not None:
-            self.recording.frame(frame.image, outcome.result, stamp)  # after publishing
-        return True
 
 
 def _describe(scene: SceneUpdate) -> str:

@@ -55,6 +55,24 @@ class ReferenceEntry:
 
 
 @dataclass(frozen=True, eq=False)
+class LostReference:
+    """An object its source has not seen for longer than the source's lost time.
+
+    ``last_seen`` is the Unix time [s] of the last frame it was seen in, None if it was never
+    seen (a camera that started with it out of view).
+    """
+
+    id: str
+    last_seen: float | None = None  # [s]
+
+    def __post_init__(self) -> None:
+        _set(self, "id", f.text(self.id, "id"))
+        if self.last_seen is not None:
+            where = f"lost {self.id!r} last_seen"
+            _set(self, "last_seen", f.real(self.last_seen, where, minimum=0.0))
+
+
+@dataclass(frozen=True, eq=False)
 class SceneUpdate:
     """A new situation for the engine: references now, robot start, extra obstacles."""
 
@@ -65,10 +83,13 @@ class SceneUpdate:
     seq: int  # ≥ 0, increases by one per update of a source
     robot_start: Array | None = None  # (7,) start; None: the resting arm's, else the demo's
     obstacles: tuple[ReferenceEntry, ...] = ()  # objects not in the demonstration; they only repel
+    # Objects its source (a camera) has lost sight of: their poses here are the last seen ones.
+    lost: tuple[LostReference, ...] = ()
 
     def __post_init__(self) -> None:
         _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
         _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
+        _set(self, "lost", f.records(self.lost, LostReference, "lost"))
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         _set(self, "seq", f.integer(self.seq, "seq"))
         if self.robot_start is not None:
@@ -93,10 +114,14 @@ class Observation:
     seen: bool
     pose: Array | None = None  # (7,) in the world frame
     stamp: float | None = None  # [s] Unix time of the pose's frame; None: never seen/unknown
+    lost: bool = False  # not seen for longer than the source's lost time (added in version 1)
 
     def __post_init__(self) -> None:
         _set(self, "id", f.text(self.id, "id"))
         _set(self, "seen", f.flag(self.seen, f"observation {self.id!r} seen"))
+        _set(self, "lost", f.flag(self.lost, f"observation {self.id!r} lost"))
+        if self.lost and self.seen:
+            raise InvalidMessage(f"observation {self.id!r} lost: a reference seen is not lost")
         if self.stamp is not None:
             _set(self, "stamp", f.real(self.stamp, f"observation {self.id!r} stamp", minimum=0.0))
         if self.pose is not None:
@@ -172,6 +197,44 @@ class DemonstrationMsg:
 
 
 @dataclass(frozen=True, eq=False)
+class ReferenceState:
+    """One reference a trajectory rests on (samples linked to it) and how current its pose is.
+
+    ``state``: ``current`` (the pose of the scene adapted to), ``lost`` (its source lost sight of
+    it: the pose is the last seen one), ``stale`` (a newer scene naming it was refused: the pose
+    is behind the world) or ``demonstrated`` (no scene gave it: the demonstrated pose).
+    ``since`` is the Unix time [s] it was last seen (``lost``; None: never seen) or of the
+    refused scene (``stale``). ``start``/``end`` are the times [s] on the trajectory's ``times``
+    of its first and last linked sample: past ``end`` the motion no longer depends on it.
+    """
+
+    STATES: ClassVar[tuple[str, ...]] = ("current", "lost", "stale", "demonstrated")
+
+    id: str
+    state: str
+    since: float | None = None  # [s]
+    start: float = 0.0  # [s]
+    end: float = 0.0  # [s]
+
+    def __post_init__(self) -> None:
+        _set(self, "id", f.text(self.id, "id"))
+        if self.state not in self.STATES:
+            raise InvalidMessage(
+                f"reference {self.id!r} state: {self.state!r} is not one of "
+                f"{', '.join(self.STATES)}"
+            )
+        if self.since is not None:
+            _set(self, "since", f.real(self.since, f"reference {self.id!r} since", minimum=0.0))
+        _set(self, "start", f.real(self.start, f"reference {self.id!r} start"))
+        _set(self, "end", f.real(self.end, f"reference {self.id!r} end"))
+
+    @property
+    def trusted(self) -> bool:
+        """Whether a motion may rest on it: not lost, not stale."""
+        return self.state not in ("lost", "stale")
+
+
+@dataclass(frozen=True, eq=False)
 class AdaptedTrajectory:
     """The engine's current answer to a scene: the adapted trajectory and how far it got."""
 
@@ -195,11 +258,15 @@ class AdaptedTrajectory:
     session: str | None = None
     seq: int | None = None  # ≥ 1
     parent: str | None = None  # a digest, or "" for the first ones after a load
+    # The references it rests on and their states: the robot refuses to rest a motion on a lost
+    # or stale one. Empty from senders that predate the field.
+    references: tuple[ReferenceState, ...] = ()
 
     def __post_init__(self) -> None:
         _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
         _trajectory(self, self.times, self.poses, self.gripper)
         _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
+        _set(self, "references", f.records(self.references, ReferenceState, "references"))
         if self.session is not None:
             _set(self, "session", f.text(self.session, "session"))
         if self.seq is not None:
@@ -239,6 +306,8 @@ class EngineStatus:
     scene_seq: int | None = None  # SceneUpdate.seq of the scene being adapted to, None: none yet
     scenes_received: int = 0
     scenes_applied: int = 0
+    # The references the current trajectory rests on and their states (lost, stale, ...).
+    references: tuple[ReferenceState, ...] = ()
 
     def __post_init__(self) -> None:
         if self.state not in self.STATES:
@@ -257,6 +326,7 @@ class EngineStatus:
             _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
         _set(self, "scenes_received", f.integer(self.scenes_received, "scenes_received"))
         _set(self, "scenes_applied", f.integer(self.scenes_applied, "scenes_applied"))
+        _set(self, "references", f.records(self.references, ReferenceState, "references"))
 
 
 @dataclass(frozen=True, eq=False)

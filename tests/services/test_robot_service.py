@@ -24,6 +24,7 @@ from service_procs import START_TIMEOUT_S, Service, client_session, free_port, s
 from services.robot.guide import READY_POSE
 from shared.cli.main import main as pbd
 from shared.contract.codec import decode, encode
+from shared.contract.lineage import LineageStamper
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
 from shared.contract.session import has_subscribers, request, wait_for_token
@@ -31,6 +32,7 @@ from shared.contract.topics import Topics
 from shared.engine.pose import quat_angle
 
 TOPICS = Topics()
+ENGINE = LineageStamper()  # this test process plays one engine session: one lineage
 POS_TOL = 1e-4  # [m] the driver's IK accuracy
 ANG_TOL = math.radians(0.1)
 
@@ -113,7 +115,9 @@ def line(
     poses[:, :3] += np.outer(s, offset)
     times = np.linspace(0.0, duration_s, n)
     now = time.time()
-    return AdaptedTrajectory("line", times, poses, 10, 0.0, 0.0, True, seq, now, now)
+    return ENGINE.stamp(
+        AdaptedTrajectory("line", times, poses, 10, 0.0, 0.0, True, seq, now, now), 1
+    )
 
 
 def publish_trajectory(robot: Robot, traj: AdaptedTrajectory) -> None:
