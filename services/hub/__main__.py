@@ -1,4 +1,5 @@
-"""``python -m services.hub [--listen tcp/127.0.0.1:7447] [--config file.json5]``: run the hub."""
+"""``python -m services.hub [--listen tcp/127.0.0.1:7447] [--config file.json5]
+[--identity DIR/hub | --insecure]``: run the hub."""
 
 from __future__ import annotations
 
@@ -6,9 +7,10 @@ import argparse
 from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
+from shared.security.identity import SecurityError
 from shared.service import configure_logging, serve
 
-from .hub import HubConfig, log, run
+from .hub import HubConfig, HubRefused, log, run
 
 
 def parse_args(argv: list[str] | None = None) -> HubConfig:
@@ -23,19 +25,37 @@ def parse_args(argv: list[str] | None = None) -> HubConfig:
         default=[],
         metavar="ENDPOINT",
         help="endpoint to listen on (repeatable); default from deploy/zenoh/hub.json5: "
-        "tcp/127.0.0.1:7447",
+        "tcp/127.0.0.1:7447 (with --identity, hub-secure.json5: tls/127.0.0.1:7447)",
     )
     parser.add_argument("--config", type=Path, help="Zenoh json5 config replacing hub.json5")
     parser.add_argument("--prefix", default=DEFAULT_PREFIX, help="topic prefix of the system")
+    parser.add_argument(
+        "--identity",
+        type=Path,
+        metavar="DIR",
+        help="the hub's identity (pbd secure init): TLS with mutual authentication and access "
+        "control (deploy/zenoh/hub-secure.json5, docs/security.md)",
+    )
+    parser.add_argument(
+        "--insecure",
+        action="store_true",
+        help="allow plain TCP beyond loopback: anyone on the network can then move the arm",
+    )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
     args = parser.parse_args(argv)
     configure_logging(args.log_level)
-    return HubConfig(listen=tuple(args.listen), config_file=args.config, prefix=args.prefix)
+    return HubConfig(
+        listen=tuple(args.listen),
+        config_file=args.config,
+        prefix=args.prefix,
+        identity=args.identity,
+        insecure=args.insecure,
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the hub until SIGINT or SIGTERM; returns the exit status."""
-    return serve("hub", parse_args(argv), run, log)
+    return serve("hub", parse_args(argv), run, log, refused=(HubRefused, SecurityError))
 
 
 if __name__ == "__main__":
