@@ -10,6 +10,13 @@ Readers ignore body fields they do not know, so adding an optional field keeps t
 other change bumps it. :func:`decode` refuses, with :class:`DecodeError` (a one-line message that
 names the field), anything that is not a valid message of the expected class: wrong schema or
 version, bad shapes, NaN, non-unit quaternions, and payloads or arrays past the size limits.
+
+The limits (:mod:`shared.contract.limits`) are applied while unpacking, so that a hostile payload
+costs little: a message class accepts :data:`MAX_SMALL_PAYLOAD` bytes, one of bulk data
+(``BULK = True``: samples, the catalogue) :data:`MAX_PAYLOAD`; msgpack refuses an over-long
+string, array or map at its header; and unpacking stops past ``limits.MAX_CONTAINERS`` arrays
+and maps (``limits.MAX_SAMPLE_CONTAINERS`` for bulk data), before a payload of empty arrays can
+build millions of Python lists.
 """
 
 from __future__ import annotations
@@ -25,13 +32,20 @@ from typing import Any, ClassVar, Protocol, TypeVar
 import msgpack
 import numpy as np
 
-from .fields import MAX_SAMPLES, InvalidMessage
+from .fields import InvalidMessage
+from .limits import (
+    MAX_ARRAY_ENTRIES,
+    MAX_CONTAINERS,
+    MAX_MAP_ENTRIES,
+    MAX_SAMPLE_CONTAINERS,
+    MAX_SAMPLES,
+    MAX_SMALL_PAYLOAD,
+    MAX_STRING_BYTES,
+)
+from .limits import MAX_PAYLOAD as MAX_PAYLOAD  # re-exported: its home is limits
 
 #: msgpack extension type code of a NumPy array.
 ARRAY_EXT = 1
-
-#: Largest payload :func:`decode` accepts and :func:`encode` produces [bytes].
-MAX_PAYLOAD = 64 * 1024 * 1024
 
 # Array dtypes a peer may send; anything else (objects, big-endian…) is refused.
 _DTYPES = frozenset({"<f8", "<f4", "<i8", "<i4", "|u1", "|b1"})
@@ -51,26 +65,35 @@ class Message(Protocol):
 M = TypeVar("M", bound=Message)
 
 
+def payload_limit(cls: type) -> int:
+    """The largest payload of a message of ``cls`` [bytes]: :data:`MAX_PAYLOAD` for a class
+    of bulk data (``BULK = True``), :data:`MAX_SMALL_PAYLOAD` for any other."""
+    return MAX_PAYLOAD if _bulk(cls) else MAX_SMALL_PAYLOAD
+
+
+def _bulk(cls: type) -> bool:
+    return bool(getattr(cls, "BULK", False))
+
+
 def encode(msg: Message) -> bytes:
-    """Pack ``msg`` into bytes; raises :class:`InvalidMessage` past :data:`MAX_PAYLOAD`."""
+    """Pack ``msg`` into bytes; raises :class:`InvalidMessage` past :func:`payload_limit`."""
     if not dataclasses.is_dataclass(msg) or not isinstance(getattr(msg, "SCHEMA", None), str):
         raise TypeError(f"{type(msg).__name__} is not a message of the contract")
     payload: bytes = msgpack.packb({"schema": msg.SCHEMA, "body": _to_wire(msg)}, use_bin_type=True)
-    if len(payload) > MAX_PAYLOAD:
+    limit = payload_limit(type(msg))
+    if len(payload) > limit:
         raise InvalidMessage(
-            f"{msg.SCHEMA}: encoded size {len(payload)} bytes exceeds {MAX_PAYLOAD} bytes"
+            f"{msg.SCHEMA}: encoded size {len(payload)} bytes exceeds {limit} bytes"
         )
     return payload
 
 
 def decode(payload: bytes, cls: type[M]) -> M:
     """Unpack and validate a message of class ``cls``; raises :class:`DecodeError`."""
-    if len(payload) > MAX_PAYLOAD:
-        raise DecodeError(f"payload: {len(payload)} bytes, at most {MAX_PAYLOAD} allowed")
-    try:
-        top = msgpack.unpackb(payload, ext_hook=_array_from_ext, raw=False, strict_map_key=True)
-    except Exception as exc:  # msgpack raises half a dozen types for malformed input
-        raise DecodeError(f"payload: not a msgpack message ({type(exc).__name__}: {exc})") from None
+    limit = payload_limit(cls)
+    if len(payload) > limit:
+        raise DecodeError(f"payload: {len(payload)} bytes, at most {limit} allowed")
+    top = _unpack(payload, MAX_SAMPLE_CONTAINERS if _bulk(cls) else MAX_CONTAINERS)
     if not isinstance(top, dict) or not isinstance(top.get("body"), dict):
         raise DecodeError("payload: expected a map with 'schema' and 'body'")
     _check_schema(top.get("schema"), cls.SCHEMA)
@@ -80,10 +103,50 @@ def decode(payload: bytes, cls: type[M]) -> M:
         raise DecodeError(f"{cls.SCHEMA}: {exc}") from None
 
 
+class _TooManyContainers(Exception):
+    """Raised from the unpacker's hooks to stop it at the container budget."""
+
+
+def _unpack(payload: bytes, budget: int) -> Any:
+    """The msgpack value of ``payload``, built only within the limits; raises DecodeError."""
+    built = 0
+
+    def counted(obj: Any) -> Any:
+        # Called by the unpacker for every array and map it built: stop at the budget.
+        nonlocal built
+        built += 1
+        if built > budget:
+            raise _TooManyContainers
+        return obj
+
+    try:
+        return msgpack.unpackb(
+            payload,
+            ext_hook=_array_from_ext,
+            raw=False,
+            strict_map_key=True,
+            list_hook=counted,
+            object_hook=counted,
+            max_str_len=MAX_STRING_BYTES,
+            max_bin_len=MAX_PAYLOAD,
+            max_array_len=MAX_ARRAY_ENTRIES,
+            max_map_len=MAX_MAP_ENTRIES,
+            max_ext_len=MAX_PAYLOAD,
+        )
+    except _TooManyContainers:
+        raise DecodeError(f"payload: more than {budget} arrays and maps") from None
+    except msgpack.StackError:
+        raise DecodeError("payload: nested deeper than msgpack's 1,024 levels") from None
+    except Exception as exc:  # msgpack raises half a dozen types for malformed input
+        why = " ".join(str(exc).split())[:200]
+        raise DecodeError(f"payload: not a msgpack message ({type(exc).__name__}: {why})") from None
+
+
 def _check_schema(got: Any, want: str) -> None:
     if not isinstance(got, str) or got.count("/") != 1:
-        raise DecodeError(f"schema: expected a tag like {want!r}, got {got!r}")
-    name, version = got.split("/")
+        shown = repr(got[:80]) if isinstance(got, str) else f"a {type(got).__name__}"
+        raise DecodeError(f"schema: expected a tag like {want!r}, got {shown}")
+    name, version = (part[:80] for part in got.split("/"))
     want_name, want_version = want.split("/")
     if name != want_name:
         raise DecodeError(f"schema: expected {want_name}, got {name}")
@@ -123,7 +186,10 @@ def _array_from_ext(code: int, data: bytes) -> np.ndarray[Any, Any] | _BadExt:
     if code != ARRAY_EXT:
         return _BadExt(f"unknown msgpack extension type {code}")
     try:
-        dtype, shape, raw = msgpack.unpackb(data, raw=False)
+        # Three items, the shape at most _MAX_DIMS long: nothing bigger is built.
+        dtype, shape, raw = msgpack.unpackb(
+            data, raw=False, max_array_len=_MAX_DIMS, max_map_len=0, max_str_len=16, max_ext_len=0
+        )
     except Exception:
         return _BadExt("array extension body is not [dtype, shape, bytes]")
     if dtype not in _DTYPES:
@@ -133,12 +199,19 @@ def _array_from_ext(code: int, data: bytes) -> np.ndarray[Any, Any] | _BadExt:
         or len(shape) > _MAX_DIMS
         or not all(isinstance(s, int) and s >= 0 for s in shape)
     ):
-        return _BadExt(f"bad array shape {shape!r}")
+        return _BadExt(f"bad array shape {_shown(shape)}")
     if shape and shape[0] > MAX_SAMPLES:
         return _BadExt(f"array of {shape[0]} rows, at most {MAX_SAMPLES} allowed")
     if not isinstance(raw, bytes) or len(raw) != math.prod(shape) * np.dtype(dtype).itemsize:
         return _BadExt(f"array byte length does not match shape {shape} of {dtype}")
     return np.frombuffer(raw, dtype=dtype).reshape(shape)
+
+
+def _shown(value: Any) -> str:
+    """``value`` for an error message: short, and without recursing into nested data."""
+    if isinstance(value, list) and all(isinstance(v, int | float) for v in value):
+        return repr(value[:8])
+    return repr(value[:80]) if isinstance(value, str) else f"a {type(value).__name__}"
 
 
 @functools.cache

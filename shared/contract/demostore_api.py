@@ -32,7 +32,7 @@ class DemoRef:
     version: int | None = None  # ≥ 1
 
     def __post_init__(self) -> None:
-        _set(self, "name", f.text(self.name, "name"))
+        _set(self, "name", f.name(self.name, "name"))
         if self.version is not None:
             _set(self, "version", f.integer(self.version, "version", minimum=1))
 
@@ -47,7 +47,7 @@ class DemoInfo:
     created_at: float  # [s] Unix time the latest version was stored
 
     def __post_init__(self) -> None:
-        _set(self, "name", f.text(self.name, "name"))
+        _set(self, "name", f.name(self.name, "name"))
         _set(self, "latest_version", f.integer(self.latest_version, "latest_version", minimum=1))
         _set(self, "versions", f.integer(self.versions, "versions", minimum=1))
         _set(self, "created_at", f.real(self.created_at, "created_at", minimum=0.0))
@@ -58,6 +58,7 @@ class DemoCatalog:
     """Every stored demonstration name with a live version, sorted by name."""
 
     SCHEMA: ClassVar[str] = "pbd.demo_catalog/1"
+    BULK: ClassVar[bool] = True  # every name: a payload up to limits.MAX_PAYLOAD
 
     demos: tuple[DemoInfo, ...]
 
@@ -75,6 +76,6 @@ class DemoDeleted:
     versions: tuple[int, ...]
 
     def __post_init__(self) -> None:
-        _set(self, "name", f.text(self.name, "name"))
+        _set(self, "name", f.name(self.name, "name"))
         vs = tuple(f.integer(v, f"versions[{i}]", minimum=1) for i, v in enumerate(self.versions))
         _set(self, "versions", vs)

@@ -8,11 +8,16 @@ Arrays are copied, converted to the field's dtype and made read-only: a message 
 from __future__ import annotations
 
 import math
+import unicodedata
 from collections.abc import Mapping
 from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .limits import MAX_DEPTH, MAX_ID, MAX_INT, MAX_NAME
+from .limits import MAX_SAMPLES as MAX_SAMPLES  # re-exported: their home is limits
+from .limits import MAX_STRING as MAX_STRING
 
 Array = NDArray[np.float64]
 T = TypeVar("T")
@@ -23,11 +28,14 @@ QUAT_TOLERANCE = 1e-3
 # Quaternion length error [-] above which a quaternion is rescaled to unit length.
 _RENORMALISE_ABOVE = 1e-12
 
-#: Most samples a trajectory may have (≈ 2.8 h at 100 Hz); bounds memory on decode.
-MAX_SAMPLES = 1_000_000
-
-#: Longest string field, in characters (names, ids, states, messages).
-MAX_STRING = 4096
+# Unicode categories of the characters a name or id may hold: letters, marks, digits,
+# punctuation, symbols and the plain space. Refused are the control (Cc: NUL, newlines, escape),
+# format (Cf: the bidirectional overrides such as U+202E, zero-width characters), surrogate,
+# private-use and unassigned characters, and every other space (they print as nothing or
+# reorder the text around them, so the operator would not read what is stored).
+_NAME_CATEGORIES = frozenset("LMNPS")
+# Path separators: a name becomes a file name on export and must not climb out of a folder.
+_SEPARATORS = frozenset("/\\")
 
 
 class InvalidMessage(ValueError):
@@ -45,6 +53,49 @@ def text(value: Any, path: str, *, allow_empty: bool = False) -> str:
     return value
 
 
+def name(value: Any, path: str) -> str:
+    """A demonstration name: 1 to :data:`MAX_NAME` letters, digits, punctuation, symbols and
+    inner spaces; no control or bidirectional characters, path separators or ``..``."""
+    label = _label(value, path, MAX_NAME)
+    bad = next((c for c in label if c in _SEPARATORS), None)
+    if bad is not None:
+        raise InvalidMessage(f"{path}: {_char(bad)} not allowed in a name (a path separator)")
+    if ".." in label:
+        raise InvalidMessage(f"{path}: '..' not allowed in a name (it climbs out of a folder)")
+    return label
+
+
+def ident(value: Any, path: str) -> str:
+    """A reference or obstacle id: 1 to :data:`MAX_ID` printable characters (as in :func:`name`,
+    separators allowed: ids are not file names)."""
+    return _label(value, path, MAX_ID)
+
+
+def _label(value: Any, path: str, longest: int) -> str:
+    """A non-empty string of at most ``longest`` characters that prints as it is stored."""
+    if not isinstance(value, str):
+        raise InvalidMessage(f"{path}: expected a string, got {type(value).__name__}")
+    if not value:
+        raise InvalidMessage(f"{path}: must not be empty")
+    if len(value) > longest:
+        raise InvalidMessage(f"{path}: {len(value)} characters, at most {longest} allowed")
+    for i, c in enumerate(value):
+        if c != " " and unicodedata.category(c)[0] not in _NAME_CATEGORIES:
+            raise InvalidMessage(
+                f"{path}: {_char(c)} at character {i} not allowed (letters, digits, "
+                "punctuation, symbols and spaces only)"
+            )
+    if value != value.strip(" "):
+        raise InvalidMessage(f"{path}: must not begin or end with a space")
+    return value
+
+
+def _char(c: str) -> str:
+    """A character as the operator can read it even when it does not print: ``U+202E (…)``."""
+    label = unicodedata.name(c, "")
+    return f"U+{ord(c):04X}" + (f" ({label})" if label else "")
+
+
 def real(value: Any, path: str, *, minimum: float | None = None) -> float:
     """A finite float (ints accepted), optionally ``≥ minimum``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
@@ -58,12 +109,15 @@ def real(value: Any, path: str, *, minimum: float | None = None) -> float:
 
 
 def integer(value: Any, path: str, *, minimum: int = 0) -> int:
-    """An int ``≥ minimum`` (bools refused: they are a different field type on the wire)."""
+    """An int from ``minimum`` to :data:`MAX_INT` (bools refused: they are a different field
+    type on the wire; larger ints overflow SQLite, NumPy and the recording)."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
         raise InvalidMessage(f"{path}: expected an integer, got {type(value).__name__}")
     number = int(value)
     if number < minimum:
         raise InvalidMessage(f"{path}: must be ≥ {minimum}, got {number}")
+    if number > MAX_INT:
+        raise InvalidMessage(f"{path}: must be ≤ {MAX_INT} (2**63 - 1), got {number}")
     return number
 
 
@@ -141,9 +195,11 @@ def plain(value: Any, path: str, depth: int = 0) -> Any:
     NumPy scalars become Python numbers (msgpack cannot pack ``np.float32`` or ``np.int64``);
     tuples become lists, as msgpack would return them anyway.
     """
-    if depth > 16:
-        raise InvalidMessage(f"{path}: nested deeper than 16 levels")
-    if value is None or isinstance(value, bool | int | float | str):
+    if depth > MAX_DEPTH:
+        raise InvalidMessage(f"{path}: nested deeper than {MAX_DEPTH} levels")
+    if isinstance(value, str):
+        return text(value, path, allow_empty=True)
+    if value is None or isinstance(value, bool | int | float):
         return value
     if isinstance(value, np.generic):
         return value.item()
@@ -159,9 +215,14 @@ def plain(value: Any, path: str, depth: int = 0) -> Any:
     raise InvalidMessage(f"{path}: {type(value).__name__} is not plain data")
 
 
-def records(items: Any, cls: type[T], path: str, key: str = "id") -> tuple[T, ...]:
-    """A tuple of ``cls`` records whose ``key`` attributes (ids, names) are unique."""
+def records(
+    items: Any, cls: type[T], path: str, key: str = "id", most: int | None = None
+) -> tuple[T, ...]:
+    """A tuple of at most ``most`` ``cls`` records whose ``key`` attributes (ids, names) are
+    unique."""
     out = tuple(items)
+    if most is not None and len(out) > most:
+        raise InvalidMessage(f"{path}: {len(out)} entries, at most {most} allowed")
     for i, item in enumerate(out):
         if not isinstance(item, cls):
             raise InvalidMessage(

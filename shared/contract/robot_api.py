@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 from . import fields as f
 from .fields import Array, InvalidMessage
+from .limits import MAX_ERROR_KINDS, MAX_REFERENCES
 from .messages import ReferenceEntry, digest_field
 
 
@@ -75,8 +76,10 @@ class RobotStatus:
             raise InvalidMessage(f"task: {self.task!r} is not one of {', '.join(self.TASKS)}")
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         _set(self, "backend", f.text(self.backend, "backend"))
-        for name in ("demo_name", "teaching", "error"):
-            _optional_text(self, name)
+        for name in ("demo_name", "teaching"):
+            if getattr(self, name) is not None:
+                _set(self, name, f.name(getattr(self, name), name))
+        _optional_text(self, "error")
         for name in ("scene_seq", "command_seq", "started_by"):
             if getattr(self, name) is not None:
                 _set(self, name, f.integer(getattr(self, name), name))
@@ -90,6 +93,8 @@ class RobotStatus:
                 _set(self, name, digest_field(getattr(self, name), name))
         if self.end_pose is not None:
             _set(self, "end_pose", f.poses(self.end_pose, "end_pose", rows=False))
+        if len(self.errors) > MAX_ERROR_KINDS:
+            raise InvalidMessage(f"errors: {len(self.errors)} kinds, at most {MAX_ERROR_KINDS}")
         counts = {
             f.text(k, "errors key"): f.integer(v, f"errors[{k!r}]")
             for k, v in dict(self.errors).items()
@@ -112,6 +117,7 @@ class TeachStart:
     source_time: float  # [s]
 
     def __post_init__(self) -> None:
-        _set(self, "name", f.text(self.name, "name"))
-        _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
+        _set(self, "name", f.name(self.name, "name"))
+        refs = f.records(self.references, ReferenceEntry, "references", most=MAX_REFERENCES)
+        _set(self, "references", refs)
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
