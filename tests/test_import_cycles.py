@@ -13,6 +13,7 @@ runs the package first by design).
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import pytest
@@ -150,13 +151,18 @@ def _without_allowed(graph: dict[str, set[str]]) -> dict[str, set[str]]:
     return {a: {b for b in bs if (a, b) not in ALLOWED} for a, bs in graph.items()}
 
 
+@functools.cache
+def _project_graph() -> dict[str, set[str]]:
+    return import_graph(project_modules())
+
+
 def test_no_module_imports_itself_round_a_loop() -> None:
-    found = cycles(_without_allowed(import_graph(project_modules())))
+    found = cycles(_without_allowed(_project_graph()))
     assert not found, "import circles:\n" + "\n".join(" -> ".join(c) for c in found)
 
 
 def test_every_allowed_edge_still_closes_a_circle() -> None:
-    graph = import_graph(project_modules())
+    graph = _project_graph()
     groups = strongly_connected(graph)
     stale = [
         (a, b)
