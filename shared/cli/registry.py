@@ -76,6 +76,9 @@ COMMANDS: dict[str, Entry] = {
         "shared.cli.guide",
         "move the simulated robot along a path (CSV t,x,y,z,qx,qy,qz,qw[,gripper])",
     ),
+    "secure": Entry(
+        "shared.cli.secure", "make a local CA and the identities of the services and the operator"
+    ),
 }
 
 

@@ -1,10 +1,13 @@
 """``pbd robot state | execute | stop``: the running robot service (services/robot).
 
-``execute`` runs the engine's current adapted trajectory. It is a dead man's switch: the
-command is renewed every :data:`RENEW_S` while the arm moves, and the robot stops within its
-watchdog (0.5 s) of the last renewal, so Ctrl-C (which also sends a stop) or a killed terminal
-stops the arm. It returns once the robot reports the trajectory finished: status 0; refused
-(infeasible), stopped or watchdog: status 1.
+``execute`` runs the engine's current adapted trajectory, named by its digest
+(shared.contract.lineage): the robot runs only that content, and joins the motion only to newer
+trajectories of its lineage. It is a dead man's switch: the command is renewed every
+:data:`RENEW_S` while the arm moves, and the robot stops within its watchdog (0.5 s) of the last
+renewal, so Ctrl-C (which also sends a stop) or a killed terminal stops the arm. It returns once
+the robot reports the approved trajectory (or its descendant) finished, printing which one ran
+and where it ends: status 0; refused (infeasible), stopped, watchdog, or another trajectory
+running: status 1.
 """
 
 from __future__ import annotations
@@ -16,6 +19,8 @@ from collections.abc import Callable
 import zenoh
 
 from shared.contract.codec import decode, encode
+from shared.contract.fields import Array
+from shared.contract.lineage import short, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
 from shared.contract.session import has_subscribers, request
@@ -116,6 +121,16 @@ def _seq() -> int:
     return time.time_ns() // 1_000_000
 
 
+def _refusals(status: RobotStatus) -> int:
+    # Trajectories of another lineage refused while the arm moves are not refusals of ours:
+    # the motion goes on (they are reported at the end).
+    return sum(n for kind, n in status.errors.items() if kind != "lineage")
+
+
+def _where(pose: Array | None) -> str:
+    return "unknown" if pose is None else ", ".join(f"{float(v):.4f}" for v in pose[:3])
+
+
 def _execute(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> int:
     traj = request(session, topics.adapted_trajectory(), None, AdaptedTrajectory, 5.0)
     if not traj.converged and not args.any:
@@ -123,51 +138,84 @@ def _execute(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -
             f"the engine's trajectory for scene {traj.scene_seq} has not converged "
             "(pbd watch --until-converged; or --any)"
         )
+    digest = trajectory_digest(traj)
     before = robot_status(session, topics, 5.0)
-    refusals = sum(before.errors.values())
+    refusals, foreign = _refusals(before), before.errors.get("lineage", 0)
     publisher = command_publisher(session, topics, 5.0)
     first = seq = _seq()
 
     def send(action: str = "execute") -> None:
         nonlocal seq
-        name, scene = (traj.demo_name, traj.scene_seq) if action == "execute" else (None, None)
-        publisher.put(encode(RobotCommand(action, seq, time.time(), name, scene)))
+        if action == "execute":
+            cmd = RobotCommand(
+                action, seq, time.time(), traj.demo_name, traj.scene_seq, digest, traj.seq
+            )
+        else:
+            cmd = RobotCommand(action, seq, time.time())
+        publisher.put(encode(cmd))
         seq += 1
 
+    def started(status: RobotStatus) -> bool:
+        return status.started_by is not None and status.started_by >= first
+
     def ours(status: RobotStatus) -> bool:
-        return status.task == "execute" and status.demo_name == traj.demo_name
+        # What the robot runs descends from the trajectory approved here (the robot's guard).
+        return status.task == "execute" and status.approved == digest
 
     def ended(status: RobotStatus) -> bool:
         seen = status.command_seq is not None and status.command_seq >= first
-        refused = seen and sum(status.errors.values()) > refusals
-        started = status.started_by is not None and status.started_by >= first
-        return refused or (started and ours(status) and status.motion != "executing")
+        refused = seen and _refusals(status) > refusals
+        return refused or (started(status) and (not ours(status) or status.motion != "executing"))
 
     send()
     duration = float(traj.times[-1] - traj.times[0])
-    print(f"executing {traj.demo_name!r} scene {traj.scene_seq} ({duration:.2f} s)")
+    print(
+        f"executing {traj.demo_name!r} scene {traj.scene_seq}: {_named(traj.seq, digest)} "
+        f"({duration:.2f} s) to {_where(traj.poses[-1])} m"
+    )
     try:
         status = wait_status(session, topics, ended, args.timeout, "finish", send)
     except KeyboardInterrupt:
         send("stop")
         raise
-    started = status.started_by is not None and status.started_by >= first
-    if status.motion == "finished" and ours(status) and started:
-        state = robot_state(session, topics, 5.0)
-        ran = status.duration
-        slowed = (
-            f" after {ran:.2f} s (slowed down for the joints' speed limits)"
-            if ran is not None and ran > duration + 1e-3
-            else ""
-        )
-        print(f"finished at {', '.join(f'{v:.4f}' for v in state.tool_pose[:3])} m{slowed}")
+    if status.errors.get("lineage", 0) > foreign:
+        count = status.errors["lineage"] - foreign
+        print(f"robot: refused {count} trajectory message(s) not of this trajectory's lineage")
+    if status.motion == "finished" and ours(status) and started(status):
+        _print_finished(session, topics, status, digest, duration)
         return 0
     # Not a bad command line (that is status 2): the robot said no, or stopped on its way.
-    if sum(status.errors.values()) > refusals:
+    if _refusals(status) > refusals:
         error(f"robot refused: {status.error}")
+    elif started(status) and not ours(status):
+        error(f"robot: runs {_named(status.trajectory_seq, status.digest)}, not the approved one")
+    elif status.errors.get("lineage", 0) > foreign and status.motion == "stopped":
+        error(f"robot: stopped before the end: {status.error}")
     else:
         error(f"robot: {status.motion} before the end")
     return 1
+
+
+def _named(seq: int | None, digest: str | None) -> str:
+    return f"trajectory {'?' if seq is None else seq} (sha256 {short(digest)})"
+
+
+def _print_finished(
+    session: zenoh.Session, topics: Topics, status: RobotStatus, approved: str, duration: float
+) -> None:
+    """What the robot executed: its trajectory, where that ends and where the arm stands."""
+    state = robot_state(session, topics, 5.0)
+    ran = status.duration
+    slowed = (
+        f" after {ran:.2f} s (slowed down for the joints' speed limits)"
+        if ran is not None and ran > duration + 1e-3
+        else ""
+    )
+    joined = "" if status.digest == approved else f", joined from sha256 {short(approved)}"
+    print(
+        f"finished {_named(status.trajectory_seq, status.digest)}{joined}: "
+        f"ends at {_where(status.end_pose)} m, the arm at {_where(state.tool_pose)} m{slowed}"
+    )
 
 
 def run(args: argparse.Namespace) -> int:

@@ -24,7 +24,7 @@ from service_procs import START_TIMEOUT_S, Service, client_session, free_port, s
 from services.robot.guide import READY_POSE
 from shared.cli.main import main as pbd
 from shared.contract.codec import decode, encode
-from shared.contract.lineage import LineageStamper
+from shared.contract.lineage import LineageStamper, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
 from shared.contract.session import has_subscribers, request, wait_for_token
@@ -256,6 +256,87 @@ def test_a_newer_converged_trajectory_retargets_the_running_execution(robot: Rob
         renewer.join(2.0)
     assert (status.task, status.scene_seq, status.started_by) == ("execute", 6, 400)
     assert_at(robot.state().tool_pose, second.poses[-1])
+
+
+def forge(robot: Robot, traj: AdaptedTrajectory) -> None:
+    """Publish ``traj`` on the engine's key as a stranger does (not what the engine answers)."""
+    with robot.session.declare_publisher(TOPICS.adapted_trajectory()) as pub:
+        wait_until(lambda: has_subscribers(pub), START_TIMEOUT_S, "the robot's subscriber")
+        pub.put(encode(traj))
+
+
+def execute_in_background(robot: Robot, result: dict[str, int]) -> threading.Thread:
+    """``pbd robot execute`` held by an operator, in a thread (its code lands in ``result``)."""
+
+    def operator() -> None:
+        result["code"] = pbd(["robot", "execute", "--connect", robot.endpoint])
+
+    thread = threading.Thread(target=operator, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_a_forged_trajectory_during_pbd_robot_execute_does_not_retarget_it(
+    robot: Robot, capsys: pytest.CaptureFixture[str]
+) -> None:
+    start_pose = robot.state().tool_pose
+    genuine = line(start_pose, (0.0, 0.10, 0.0), 2.0, seq=7)
+    publish_trajectory(robot, genuine)
+    before = robot.status().errors.get("lineage", 0)
+    result: dict[str, int] = {}
+    operator = execute_in_background(robot, result)
+    try:
+        robot.wait(lambda s: s.motion == "executing" and s.scene_seq == 7, "the execution")
+        wait_until(lambda: (robot.status().progress or 0.0) > 0.4, 5.0, "some progress")
+        # The issue's attack: a converged trajectory of the same demonstration, newer scene,
+        # ending elsewhere; then one that copies the engine's session with a made-up parent.
+        now = time.time()
+        far = genuine.poses.copy()
+        far[:, 2] -= np.linspace(0.0, 0.08, far.shape[0])
+        forged = AdaptedTrajectory("line", genuine.times, far, 10, 0.0, 0.0, True, 8, now, now)
+        forge(robot, forged)
+        forge(robot, replace(forged, session=genuine.session, seq=99, parent="0" * 64))
+        robot.wait(lambda s: s.errors.get("lineage", 0) == before + 2, "both refused")
+    finally:
+        operator.join(15.0)
+    out = capsys.readouterr().out
+    assert result.get("code") == 0, out
+    prefix = trajectory_digest(genuine)[:12]
+    assert f"finished trajectory {genuine.seq} (sha256 {prefix})" in out, out
+    assert "refused 2 trajectory message(s)" in out
+    status = robot.status()
+    assert (status.digest, status.approved) == (trajectory_digest(genuine),) * 2
+    assert status.scene_seq == 7 and status.end_pose is not None
+    assert_at(robot.state().tool_pose, genuine.poses[-1])
+
+
+def test_a_fork_of_the_engines_lineage_stops_the_arm_and_pbd_does_not_say_finished(
+    robot: Robot, capsys: pytest.CaptureFixture[str]
+) -> None:
+    start_pose = robot.state().tool_pose
+    genuine = line(start_pose, (0.0, -0.10, 0.0), 2.5, seq=9)
+    publish_trajectory(robot, genuine)
+    result: dict[str, int] = {}
+    operator = execute_in_background(robot, result)
+    try:
+        robot.wait(lambda s: s.motion == "executing" and s.scene_seq == 9, "the execution")
+        wait_until(lambda: (robot.status().progress or 0.0) > 0.3, 5.0, "some progress")
+        # A stranger who reads the traffic names the running trajectory as parent: joined ...
+        far = genuine.poses.copy()
+        far[:, 2] -= np.linspace(0.0, 0.08, far.shape[0])
+        lookalike = replace(genuine, poses=far, scene_seq=10, seq=(genuine.seq or 0) + 1)
+        forge(robot, replace(lookalike, parent=trajectory_digest(genuine)))
+        robot.wait(lambda s: s.scene_seq == 10, "the stranger's trajectory joined")
+        # ... until the engine's own next one names the same parent: a fork, the arm stops.
+        publish_trajectory(robot, line(start_pose, (0.0, -0.10, 0.02), 2.5, seq=10))
+        status = robot.wait(lambda s: s.motion == "stopped", "the arm stopped")
+    finally:
+        operator.join(15.0)
+    out = capsys.readouterr()
+    assert result.get("code") == 1, out
+    assert "finished" not in out.out
+    assert "two trajectories claim the engine's session" in out.err
+    assert "two trajectories claim" in (status.error or "")
 
 
 def test_follow_executes_each_converged_scene_once(robot: Robot, tmp_path: Path) -> None:
