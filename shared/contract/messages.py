@@ -22,6 +22,7 @@ from typing import Any, ClassVar
 
 from . import fields as f
 from .fields import Array, InvalidMessage
+from .limits import MAX_ERROR_KINDS, MAX_JOINTS, MAX_OBSTACLES, MAX_REFERENCES
 
 
 def _set(obj: object, name: str, value: Any) -> None:
@@ -49,7 +50,7 @@ class ReferenceEntry:
     radius: float  # [m], ≥ 0
 
     def __post_init__(self) -> None:
-        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "id", f.ident(self.id, "id"))
         _set(self, "pose", f.poses(self.pose, f"reference {self.id!r} pose", rows=False))
         _set(self, "radius", f.real(self.radius, f"reference {self.id!r} radius", minimum=0.0))
 
@@ -66,7 +67,7 @@ class LostReference:
     last_seen: float | None = None  # [s]
 
     def __post_init__(self) -> None:
-        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "id", f.ident(self.id, "id"))
         if self.last_seen is not None:
             where = f"lost {self.id!r} last_seen"
             _set(self, "last_seen", f.real(self.last_seen, where, minimum=0.0))
@@ -87,9 +88,12 @@ class SceneUpdate:
     lost: tuple[LostReference, ...] = ()
 
     def __post_init__(self) -> None:
-        _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
-        _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
-        _set(self, "lost", f.records(self.lost, LostReference, "lost"))
+        refs = f.records(self.references, ReferenceEntry, "references", most=MAX_REFERENCES)
+        _set(self, "references", refs)
+        obstacles = f.records(self.obstacles, ReferenceEntry, "obstacles", most=MAX_OBSTACLES)
+        _set(self, "obstacles", obstacles)
+        lost = f.records(self.lost, LostReference, "lost", most=MAX_REFERENCES + MAX_OBSTACLES)
+        _set(self, "lost", lost)
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         _set(self, "seq", f.integer(self.seq, "seq"))
         if self.robot_start is not None:
@@ -117,7 +121,7 @@ class Observation:
     lost: bool = False  # not seen for longer than the source's lost time (added in version 1)
 
     def __post_init__(self) -> None:
-        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "id", f.ident(self.id, "id"))
         _set(self, "seen", f.flag(self.seen, f"observation {self.id!r} seen"))
         _set(self, "lost", f.flag(self.lost, f"observation {self.id!r} lost"))
         if self.lost and self.seen:
@@ -141,7 +145,10 @@ class ReferencePoses:
     seq: int  # ≥ 0, camera frame counter
 
     def __post_init__(self) -> None:
-        _set(self, "observations", f.records(self.observations, Observation, "observations"))
+        observations = f.records(
+            self.observations, Observation, "observations", most=MAX_REFERENCES
+        )
+        _set(self, "observations", observations)
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         _set(self, "seq", f.integer(self.seq, "seq"))
 
@@ -173,6 +180,7 @@ class DemonstrationMsg:
     """
 
     SCHEMA: ClassVar[str] = "pbd.demonstration/1"
+    BULK: ClassVar[bool] = True  # samples: a payload up to limits.MAX_PAYLOAD
 
     name: str
     times: Array  # (n,) [s], non-decreasing
@@ -183,9 +191,10 @@ class DemonstrationMsg:
     version: int = 0
 
     def __post_init__(self) -> None:
-        _set(self, "name", f.text(self.name, "name"))
+        _set(self, "name", f.name(self.name, "name"))
         n = _trajectory(self, self.times, self.poses, self.gripper)
-        _set(self, "references", f.records(self.references, ReferenceEntry, "references"))
+        refs = f.records(self.references, ReferenceEntry, "references", most=MAX_REFERENCES)
+        _set(self, "references", refs)
         extras = tuple(f.plain(e, f"extras[{i}]") for i, e in enumerate(self.extras))
         for i, record in enumerate(extras):
             if not isinstance(record, dict):
@@ -217,7 +226,7 @@ class ReferenceState:
     end: float = 0.0  # [s]
 
     def __post_init__(self) -> None:
-        _set(self, "id", f.text(self.id, "id"))
+        _set(self, "id", f.ident(self.id, "id"))
         if self.state not in self.STATES:
             raise InvalidMessage(
                 f"reference {self.id!r} state: {self.state!r} is not one of "
@@ -239,6 +248,7 @@ class AdaptedTrajectory:
     """The engine's current answer to a scene: the adapted trajectory and how far it got."""
 
     SCHEMA: ClassVar[str] = "pbd.adapted_trajectory/1"
+    BULK: ClassVar[bool] = True  # samples: a payload up to limits.MAX_PAYLOAD
 
     demo_name: str
     times: Array  # (n,) [s]
@@ -263,10 +273,12 @@ class AdaptedTrajectory:
     references: tuple[ReferenceState, ...] = ()
 
     def __post_init__(self) -> None:
-        _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+        _set(self, "demo_name", f.name(self.demo_name, "demo_name"))
         _trajectory(self, self.times, self.poses, self.gripper)
-        _set(self, "obstacles", f.records(self.obstacles, ReferenceEntry, "obstacles"))
-        _set(self, "references", f.records(self.references, ReferenceState, "references"))
+        obstacles = f.records(self.obstacles, ReferenceEntry, "obstacles", most=MAX_OBSTACLES)
+        _set(self, "obstacles", obstacles)
+        refs = f.records(self.references, ReferenceState, "references", most=MAX_REFERENCES)
+        _set(self, "references", refs)
         if self.session is not None:
             _set(self, "session", f.text(self.session, "session"))
         if self.seq is not None:
@@ -313,12 +325,14 @@ class EngineStatus:
         if self.state not in self.STATES:
             raise InvalidMessage(f"state: {self.state!r} is not one of {', '.join(self.STATES)}")
         if self.demo_name is not None:
-            _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+            _set(self, "demo_name", f.name(self.demo_name, "demo_name"))
         _set(self, "iteration", f.integer(self.iteration, "iteration"))
         _set(self, "energy", f.real(self.energy, "energy", minimum=0.0))
         _set(self, "converged", f.flag(self.converged, "converged"))
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         counts: dict[str, int] = {}
+        if len(self.errors) > MAX_ERROR_KINDS:
+            raise InvalidMessage(f"errors: {len(self.errors)} kinds, at most {MAX_ERROR_KINDS}")
         for key, count in dict(self.errors).items():
             counts[f.text(key, "errors key")] = f.integer(count, f"errors[{key!r}]")
         _set(self, "errors", counts)
@@ -326,7 +340,8 @@ class EngineStatus:
             _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
         _set(self, "scenes_received", f.integer(self.scenes_received, "scenes_received"))
         _set(self, "scenes_applied", f.integer(self.scenes_applied, "scenes_applied"))
-        _set(self, "references", f.records(self.references, ReferenceState, "references"))
+        refs = f.records(self.references, ReferenceState, "references", most=MAX_REFERENCES)
+        _set(self, "references", refs)
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,7 +361,10 @@ class RobotState:
     moving: bool = False  # executing or guided; False from senders that predate the field
 
     def __post_init__(self) -> None:
-        _set(self, "joint_positions", f.array(self.joint_positions, "joint_positions", (None,)))
+        joints = f.array(self.joint_positions, "joint_positions", (None,))
+        if joints.shape[0] > MAX_JOINTS:
+            raise InvalidMessage(f"joint_positions: {joints.shape[0]} joints, at most {MAX_JOINTS}")
+        _set(self, "joint_positions", joints)
         _set(self, "tool_pose", f.poses(self.tool_pose, "tool_pose", rows=False))
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         if self.gripper is not None:
@@ -385,7 +403,7 @@ class RobotCommand:
         if self.action == "execute" and (self.demo_name is None or self.scene_seq is None):
             raise InvalidMessage("demo_name, scene_seq: required by action 'execute'")
         if self.demo_name is not None:
-            _set(self, "demo_name", f.text(self.demo_name, "demo_name"))
+            _set(self, "demo_name", f.name(self.demo_name, "demo_name"))
         if self.scene_seq is not None:
             _set(self, "scene_seq", f.integer(self.scene_seq, "scene_seq"))
         if self.digest is not None:
