@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test unit lint types bench eval lock clean up down logs replay
+.PHONY: help venv test unit lint types bench eval lock clean up down logs replay certs
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -36,8 +36,15 @@ lint: $(STAMP) ## ruff
 types: $(STAMP) ## mypy (strict)
 	$(BIN)/mypy
 
-up: $(STAMP) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off
-	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER))
+# Identities of `make up SECURE=1` (pbd secure init; docs/security.md). Not committed.
+IDENTITIES := recordings/identities
+
+up: $(STAMP) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control)
+	$(if $(SECURE),@test -f $(IDENTITIES)/ca.pem || $(BIN)/pbd secure init --dir $(IDENTITIES))
+	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES))
+
+certs: $(STAMP) ## A local CA and one identity per service and the operator in recordings/identities (FORCE=1 replaces them)
+	$(BIN)/pbd secure init --dir $(IDENTITIES) $(if $(FORCE),--force)
 
 down: $(STAMP) ## Stop a `make up` running in the background (pid in recordings/launcher.pid)
 	$(BIN)/python -m services.launcher --down

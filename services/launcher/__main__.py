@@ -1,5 +1,6 @@
 """``python -m services.launcher [--endpoint E] [--recordings DIR] [--run-id ID]
-[--viewer HOST:PORT] [--engine-mode simulate|solve]`` (``make up``), ``--down``."""
+[--viewer HOST:PORT] [--engine-mode simulate|solve] [--identities DIR]`` (``make up``),
+``--down``."""
 
 from __future__ import annotations
 
@@ -17,8 +18,9 @@ from shared.contract.session import init_rust_logging
 from shared.recording import new_run_id
 from shared.recording.options import check_run_id
 from shared.recording.recorder import viewer_url
+from shared.security.identity import Identity, SecurityError
 
-from .launcher import LaunchConfig, run
+from .launcher import SECURE_ENDPOINT, LaunchConfig, run
 from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
 from .procs import Output
 
@@ -30,7 +32,18 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         prog="python -m services.launcher",
         description="Start the hub and the services of deploy/services.yaml; Ctrl-C stops them.",
     )
-    parser.add_argument("--endpoint", default=defaults.endpoint, help="the hub's endpoint")
+    parser.add_argument(
+        "--endpoint",
+        help=f"the hub's endpoint (default {defaults.endpoint}; with --identities "
+        f"{SECURE_ENDPOINT})",
+    )
+    parser.add_argument(
+        "--identities",
+        type=Path,
+        metavar="DIR",
+        help="run secure (make up SECURE=1): TLS, identities from DIR (pbd secure init) and "
+        "the hub's access control",
+    )
     parser.add_argument(
         "--recordings",
         type=Path,
@@ -66,8 +79,10 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
             viewer_url(args.viewer)
         except ValueError as exc:
             parser.error(str(exc))
+    endpoint = args.endpoint or (defaults.endpoint if args.identities is None else SECURE_ENDPOINT)
     config = LaunchConfig(
-        endpoint=args.endpoint,
+        endpoint=endpoint,
+        identities=args.identities,
         recordings=args.recordings,
         manifest=args.manifest,
         stop_timeout_s=args.stop_timeout,
@@ -113,6 +128,19 @@ def down(config: LaunchConfig, timeout_s: float = 30.0) -> int:
     return 0
 
 
+def missing_identities(config: LaunchConfig, names: list[str]) -> str | None:
+    """What is missing of the identities a secure run needs (one line), or None."""
+    for role in [*names, "operator"]:
+        identity = config.identity(role)
+        if identity is None:
+            return None
+        try:
+            Identity(identity).check()
+        except SecurityError as exc:
+            return f"{exc} (make certs creates them)"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``make up`` (or ``make down`` with ``--down``); returns the exit status."""
     config, stop = parse_args(argv)
@@ -122,6 +150,10 @@ def main(argv: list[str] | None = None) -> int:
         manifest = load_manifest(config.manifest)
     except ManifestError as exc:
         print(f"launcher: {exc}", file=sys.stderr)
+        return 2
+    missing = missing_identities(config, [p.name for p in manifest.started])
+    if missing:
+        print(f"launcher: {missing}", file=sys.stderr)
         return 2
     wrong = problems(manifest, command_names(), config.prefix)
     if wrong:

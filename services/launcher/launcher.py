@@ -70,6 +70,9 @@ class LaunchConfig:
             manifest; None gives ``""`` (record to files only).
         engine_mode: overrides the engine's ``--mode`` (``make up MODE=simulate``); None keeps
             the manifest's.
+        identities: the directory of ``pbd secure init`` (``make up SECURE=1``): every process
+            gets ``--identity <identities>/<name>``, the setup commands and the launcher's own
+            session the operator's; None: plain TCP as before.
     """
 
     endpoint: str = "tcp/127.0.0.1:7447"
@@ -81,6 +84,11 @@ class LaunchConfig:
     run_id: str = field(default_factory=new_run_id)
     viewer: str | None = None
     engine_mode: str | None = None
+    identities: Path | None = None
+
+    def identity(self, role: str) -> Path | None:
+        """The identity directory of ``role`` (a process name, or ``operator``), if secure."""
+        return None if self.identities is None else self.identities / role
 
     @property
     def pid_file(self) -> Path:
@@ -91,6 +99,10 @@ class LaunchConfig:
     def log_file(self) -> Path:
         """Every prefixed line of the last ``make up`` (``make logs`` follows it)."""
         return self.recordings / "up.log"
+
+
+#: The hub's endpoint of a secure run (``make up SECURE=1``).
+SECURE_ENDPOINT = "tls/127.0.0.1:7447"
 
 
 def _host_port(endpoint: str) -> tuple[str, int]:
@@ -118,6 +130,10 @@ class Launcher:
         self.stop = threading.Event()
         self.setup_done = threading.Event()
         self.alive: AliveSet | None = None
+        if config.identities is None:
+            # The setup commands run pbd in this process: an operator identity exported in
+            # the shell must not turn them to TLS against this plain hub.
+            os.environ.pop("PBD_IDENTITY", None)
         self._env = {
             **os.environ,
             "PYTHONUNBUFFERED": "1",  # lines arrive as they are written, not at exit
@@ -157,6 +173,9 @@ class Launcher:
         args = [a.format(**values) for a in proc.args]
         if proc.name == "engine" and c.engine_mode is not None:
             args += ["--mode", c.engine_mode]  # argparse: the last --mode wins
+        identity = c.identity(proc.name)
+        if identity is not None:
+            args += ["--identity", str(identity)]
         return [sys.executable, "-m", str(proc.module), *args]
 
     def _start(self, slot: Slot) -> None:
@@ -314,6 +333,9 @@ class Launcher:
         status: list[int] = []
         lines = LineWriter(self.output, "setup")
         argv = [*step, "--connect", self.config.endpoint, "--timeout", str(SETUP_QUERY_TIMEOUT_S)]
+        operator = self.config.identity("operator")
+        if operator is not None:
+            argv += ["--identity", str(operator)]
 
         def target() -> None:
             with redirect_stdout(lines), redirect_stderr(lines):
@@ -344,7 +366,12 @@ class Launcher:
 
 def _hub_session(config: LaunchConfig) -> zenoh.Session:
     """The launcher's own client session (the hub's port is open already)."""
-    zconf = load_config("client", connect=[config.endpoint], connect_timeout_s=5.0)
+    zconf = load_config(
+        "client",
+        connect=[config.endpoint],
+        connect_timeout_s=5.0,
+        identity=config.identity("operator"),
+    )
     return zenoh.open(zconf)
 
 
@@ -360,6 +387,12 @@ def run(config: LaunchConfig, manifest: Manifest, output: Output) -> int:
         folder = config.recordings / config.run_id
         launcher.say(
             f"run {config.run_id}: recording to {folder}/ (make replay RUN={config.run_id})"
+        )
+    operator = config.identity("operator")
+    if operator is not None:
+        launcher.say(
+            f"secure: TLS with identities from {config.identities}/ and access control; for "
+            f"pbd: export PBD_IDENTITY={operator} PBD_CONNECT={config.endpoint}"
         )
     session: zenoh.Session | None = None
     try:
