@@ -27,6 +27,7 @@ def parse_args(argv: list[str] | None = None) -> DemostoreConfig:
         connect=tuple(args.connect),
         prefix=args.prefix,
         connect_timeout_s=args.connect_timeout,
+        identity=args.identity,
     )
 
 

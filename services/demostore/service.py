@@ -35,6 +35,8 @@ class DemostoreConfig:
         connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
         prefix: topic prefix of the system.
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
+            None: plain TCP.
         queue_size: requests waiting for the worker before new ones are refused as busy.
     """
 
@@ -42,6 +44,7 @@ class DemostoreConfig:
     connect: tuple[str, ...] = ()
     prefix: str = DEFAULT_PREFIX
     connect_timeout_s: float | None = None
+    identity: Path | None = None
     queue_size: int = 64
 
 

@@ -105,6 +105,7 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         connect=tuple(args.connect),
         prefix=args.prefix,
         connect_timeout_s=args.connect_timeout,
+        identity=args.identity,
         run_id=args.run_id,
         recordings=args.recordings,
         viewer=args.viewer or None,

@@ -34,6 +34,8 @@ class PerceptionConfig:
         connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
         prefix: topic prefix of the system.
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
+            None: plain TCP.
         reopen_s: pause before reopening a source that stopped delivering [s].
         summary_s: period of the log line with frame rate and timing [s]; ≤ 0: never.
         run_id: the run to record into (``recordings/<run-id>/perception.rrd``); None: none.
@@ -53,6 +55,7 @@ class PerceptionConfig:
     connect: tuple[str, ...] = ()
     prefix: str = DEFAULT_PREFIX
     connect_timeout_s: float | None = None
+    identity: Path | None = None
     reopen_s: float = 1.0
     summary_s: float = 30.0
     run_id: str | None = None

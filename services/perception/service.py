@@ -227,7 +227,7 @@ def run(
 ) -> None:
     """Serve perception over Zenoh until ``stop`` is set; ``source`` is already open."""
     log.info("perception (%s) waiting for the hub", spec)
-    session = open_client(config.connect, config.connect_timeout_s, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop, config.identity)
     if session is None:
         return
     with session:

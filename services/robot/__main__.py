@@ -67,6 +67,7 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
             connect=tuple(args.connect),
             prefix=args.prefix,
             connect_timeout_s=args.connect_timeout,
+            identity=args.identity,
             backend=args.backend,
             rate_hz=args.rate_hz,
             follow=args.follow,
@@ -93,7 +94,7 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
     )
     driver = make_driver(config.backend, driver_config)
     log.info("robot (%s backend) waiting for the hub", config.backend)
-    session = open_client(config.connect, config.connect_timeout_s, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop, config.identity)
     if session is None:
         return
     with session:

@@ -16,6 +16,8 @@ class RobotConfig:
         connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
         prefix: topic prefix of the system.
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
+            None: plain TCP.
         backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``).
         rate_hz: RobotState publication (and driver polling) rate [Hz].
         follow: execute every converged adapted trajectory without a command.
@@ -36,6 +38,7 @@ class RobotConfig:
     connect: tuple[str, ...] = ()
     prefix: str = DEFAULT_PREFIX
     connect_timeout_s: float | None = None
+    identity: Path | None = None
     backend: str = "sim"
     rate_hz: float = 100.0
     follow: bool = False

@@ -22,6 +22,7 @@ import contextlib
 import logging
 import threading
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Protocol, TypeVar
 
 import zenoh
@@ -60,6 +61,10 @@ class ClientConfig(Protocol):
     def prefix(self) -> str:
         """Topic prefix of the system."""
 
+    @property
+    def identity(self) -> Path | None:
+        """The identity directory for TLS to a secure hub; None: plain TCP."""
+
 
 def run_client(
     name: str,
@@ -76,7 +81,7 @@ def run_client(
     ``ready()`` adds to the ``<name> ready`` log line.
     """
     log.info("%s waiting for the hub", name)
-    session = open_client(config.connect, config.connect_timeout_s, stop)
+    session = open_client(config.connect, config.connect_timeout_s, stop, config.identity)
     if session is None:
         return
     topics = Topics(config.prefix)
