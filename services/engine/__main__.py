@@ -1,9 +1,10 @@
 """``python -m services.engine [--connect ENDPOINT] [--mode simulate|solve] [--max-rate HZ]
-[--run-id ID] [--recordings DIR] [--viewer HOST:PORT]``."""
+[--run-id ID] [--recordings DIR] [--viewer HOST:PORT] [--state FILE]``."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
@@ -13,7 +14,9 @@ from shared.service import add_client_arguments, configure_logging, serve
 
 from .config import EngineConfig
 from .core import MODES
+from .memory import FILE_NAME
 from .service import log, run
+from .workspace import parse_workspace
 
 
 def parse_args(argv: list[str] | None = None) -> EngineConfig:
@@ -41,7 +44,22 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
     )
     parser.add_argument("--law", choices=FORCE_LAWS, help="force law of the links")
     parser.add_argument("--max-steps", type=int, help="step budget per scene")
+    parser.add_argument(
+        "--workspace",
+        type=parse_workspace,
+        default=defaults.workspace,
+        metavar="XMIN,XMAX,YMIN,YMAX,ZMIN,ZMAX",
+        help="the box [m, robot base frame] every scene pose must lie in (default "
+        f"{defaults.workspace.describe()}; write --workspace=-3,3,... for a leading minus)",
+    )
     add_recording_arguments(parser, "engine", defaults.recordings)
+    parser.add_argument(
+        "--state",
+        type=Path,
+        metavar="FILE",
+        help="the file a restarted engine resumes its demonstration and latest scene from "
+        f"(default with --run-id: RECORDINGS/RUN-ID/{FILE_NAME}; without: none)",
+    )
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
@@ -53,13 +71,24 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
         connect=tuple(args.connect),
         prefix=args.prefix,
         connect_timeout_s=args.connect_timeout,
+        identity=args.identity,
         mode=args.mode,
         max_rate_hz=args.max_rate,
         params=params,
         run_id=args.run_id,
         recordings=args.recordings,
         viewer=args.viewer or None,
+        workspace=args.workspace,
+        state=_state_file(args.state, args.recordings, args.run_id),
     )
+
+
+def _state_file(given: Path | None, recordings: Path, run_id: str | None) -> Path | None:
+    """The engine's state file: ``--state``, else the run folder's (a restart of the same run
+    resumes; a new run starts idle), else none."""
+    if given is not None:
+        return given
+    return None if run_id is None else recordings / run_id / FILE_NAME
 
 
 def main(argv: list[str] | None = None) -> int:

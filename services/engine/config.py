@@ -9,6 +9,7 @@ from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.params import EngineParams
 
 from .core import Mode
+from .workspace import Workspace
 
 
 @dataclass(frozen=True)
@@ -19,6 +20,8 @@ class EngineConfig:
         connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
         prefix: topic prefix of the system.
         connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
+            None: plain TCP.
         mode: ``simulate`` (RK4 steps, online) or ``solve`` (jump to the equilibrium).
         max_rate_hz: most trajectory publications per second [Hz]; ≤ 0: no limit.
         heartbeat_s: status period while nothing changes [s].
@@ -28,11 +31,16 @@ class EngineConfig:
         run_id: the run to record into (``recordings/<run-id>/engine.rrd``); None: no recording.
         recordings: root folder of the recordings.
         viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
+        workspace: the box every pose of a scene must lie in (workspace.py); a scene outside
+            it is refused.
+        state: the file a restarted engine resumes from (its demonstration and latest scene,
+            memory.py); None: a restart starts idle.
     """
 
     connect: tuple[str, ...] = ()
     prefix: str = DEFAULT_PREFIX
     connect_timeout_s: float | None = None
+    identity: Path | None = None
     mode: Mode = "simulate"
     max_rate_hz: float = 30.0
     heartbeat_s: float = 1.0
@@ -42,3 +50,5 @@ class EngineConfig:
     run_id: str | None = None
     recordings: Path = Path("recordings")
     viewer: str | None = None
+    workspace: Workspace = field(default_factory=Workspace)
+    state: Path | None = None

@@ -42,7 +42,7 @@ from typing import Literal
 
 import numpy as np
 
-from shared.contract.codec import DecodeError, decode
+from shared.contract.codec import DecodeError, M, decode
 from shared.contract.convert import demonstration_from_msg, reference_to_entry, scene_from_msg
 from shared.contract.fields import Array
 from shared.contract.lineage import LineageStamper
@@ -139,16 +139,19 @@ class EngineCore:
         self.revision += 1
 
     def handle_scene(self, payload: bytes, skipped: int = 0) -> SceneOutcome:
-        """Decode and apply a scene update; the simulation continues from its current state.
+        """Decode and apply a scene update (:meth:`apply_scene` of :func:`decode_or_error`)."""
+        return self.apply_scene(decode_or_error(payload, SceneUpdate), skipped)
+
+    def apply_scene(self, msg: SceneUpdate | DecodeError, skipped: int = 0) -> SceneOutcome:
+        """Apply a decoded scene update (or count its decode error); the simulation continues
+        from its current state. The service decodes on its worker, off the lock.
 
         ``skipped`` counts the older updates this one superseded before the engine got to them
         (latest wins); they count as received, never as applied.
         """
         self.scenes_received += 1 + skipped
-        try:
-            msg = decode(payload, SceneUpdate)
-        except DecodeError as exc:
-            return self._refuse("decode", str(exc))
+        if isinstance(msg, DecodeError):
+            return self._refuse("decode", str(msg))
         loaded = self._loaded
         if loaded is None:
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
@@ -184,15 +187,20 @@ class EngineCore:
         return SceneOutcome(True, msg.seq, note=note)
 
     def handle_robot_state(self, payload: bytes) -> SceneOutcome | None:
+        """Decode and apply a robot state (:meth:`apply_robot_state`)."""
+        return self.apply_robot_state(decode_or_error(payload, RobotState))
+
+    def apply_robot_state(self, state: RobotState | DecodeError) -> SceneOutcome | None:
         """Keep the robot's newest tool pose; if the arm rests away from the start in use and the
         scene has no ``robot_start``, apply the scene again from that pose (the outcome).
 
         None when nothing changed (the common case at the robot's 100 Hz).
         """
-        try:
-            state = decode(payload, RobotState)
-        except DecodeError as exc:
-            return self._refuse("robot_state", f"robot/state: {exc}")
+        if isinstance(state, DecodeError):
+            return self._refuse("robot_state", f"robot/state: {state}")
+        outside = self.workspace.outside("tool_pose", state.tool_pose[:3])
+        if outside is not None:  # no start to adapt from
+            return self._refuse("robot_state", f"robot/state: {outside}")
         self._robot_pose, self._robot_moving = state.tool_pose, state.moving
         lo = self._loaded
         if state.moving or lo is None or lo.scene is None or lo.scene.robot_start is not None:
@@ -365,6 +373,14 @@ class EngineCore:
         if lo.scene is None:
             return SceneUpdate(references=refs, source_time=lo.loaded_at, seq=0)
         return replace(lo.scene, references=refs)
+
+
+def decode_or_error(payload: bytes, cls: type[M]) -> M | DecodeError:
+    """The message in ``payload``, or the reason it is not one (to count, not to raise)."""
+    try:
+        return decode(payload, cls)
+    except DecodeError as exc:
+        return exc
 
 
 def start_moved(start: Array, pose: Array) -> bool:

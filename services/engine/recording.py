@@ -27,12 +27,14 @@ demonstration and does not move in ``solve`` mode (the solver takes no steps), s
 ``max(sim.total_steps, previous + 1)``. In simulate mode that *is* ``sim.total_steps``.
 
 Any exception from rerun (a full disk, a bug) is logged once as a warning and recording stops;
-the engine goes on serving. Every method is called under the service's lock, so the logger, which
-is not thread-safe, sees one caller at a time.
+the engine goes on serving: every event goes through the one
+:class:`~shared.recording.guard.GuardedRecording` of the services. Every method is called under
+the service's lock, so the logger, which is not thread-safe, sees one caller at a time.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from collections.abc import Callable
@@ -43,7 +45,8 @@ from shared.contract.convert import reference_from_entry
 from shared.contract.messages import DemonstrationMsg, SceneUpdate
 from shared.engine.model import Reference, Scene
 from shared.engine.simulation import ParticleSimulation
-from shared.recording import EngineLogger, Recorder, open_recording
+from shared.recording import EngineLogger, Recorder
+from shared.recording.guard import GuardedRecording
 
 log = logging.getLogger("services.engine.recording")
 
@@ -73,17 +76,13 @@ class _Relaxation:
 
 
 def _guarded(method: Callable[P, None]) -> Callable[P, None]:
-    """Run ``method`` only while recording works; the first exception switches recording off."""
+    """Run ``method`` through the recording's guard: only while recording works, and the first
+    exception switches recording off."""
 
     def wrapper(*args: P.args, **kwargs: P.kwargs) -> None:
         self = args[0]
         assert isinstance(self, EngineRecording)
-        if self.logger is None:
-            return
-        try:
-            method(*args, **kwargs)
-        except Exception as exc:  # never let the recording take the engine down
-            self.fail(exc)
+        self.guard.run(functools.partial(method, *args, **kwargs))
 
     wrapper.__doc__ = method.__doc__
     return wrapper
@@ -101,6 +100,7 @@ class EngineRecording:
 
     def __init__(self, logger: EngineLogger | None, per_step: bool) -> None:
         self.logger = logger if logger is not None and logger.recorder.enabled else None
+        self.guard = GuardedRecording(None if self.logger is None else self.logger.recorder, log)
         self.per_step = per_step
         self._last = -1  # the last iteration given a row
         self._scene: SceneUpdate | None = None
@@ -120,41 +120,18 @@ class EngineRecording:
         No ``run_id`` records nothing. A recording that cannot be opened is logged as a warning
         and gives a no-op recording: the engine runs without one.
         """
-        if run_id is None:
-            log.info("no --run-id: not recording")
-            return cls(None, per_step)
-        try:
-            recorder = open_recording(SERVICE, run_id, root, viewer)
-        except Exception as exc:
-            log.warning(
-                "cannot record run %s under %s (%s); running without recording", run_id, root, exc
-            )
-            return cls(None, per_step)
-        if recorder.enabled:
-            log.info("recording to %s", recorder.path)
-        return cls(EngineLogger(recorder, batch=BATCH), per_step)
+        recorder = GuardedRecording.open_for(SERVICE, run_id, root, viewer, log)
+        return cls(None if recorder is None else EngineLogger(recorder, batch=BATCH), per_step)
 
     @property
     def enabled(self) -> bool:
         """Whether anything is still being recorded."""
-        return self.logger is not None
+        return self.guard.enabled
 
     @property
     def recorder(self) -> Recorder | None:
         """The underlying recorder, None when not recording."""
-        return None if self.logger is None else self.logger.recorder
-
-    def fail(self, exc: BaseException) -> None:
-        """Stop recording after ``exc``: one warning, then every method is a no-op."""
-        log.warning(
-            "recording failed (%s: %s); the engine continues without it", type(exc).__name__, exc
-        )
-        logger, self.logger = self.logger, None
-        if logger is not None:
-            try:
-                logger.recorder.close()
-            except Exception as close_exc:  # the file may be what broke; nothing more to do
-                log.warning("closing the broken recording: %s", close_exc)
+        return self.guard.recorder
 
     # -- events of the engine ----------------------------------------------------------------
 
@@ -221,7 +198,7 @@ class EngineRecording:
     @property
     def relaxing(self) -> bool:
         """Whether a solved scene's relaxation is still to be recorded (``solve`` mode)."""
-        return self.logger is not None and self._relaxation is not None and self._relaxation.solved
+        return self.enabled and self._relaxation is not None and self._relaxation.solved
 
     @_guarded
     def relax(self, sim: ParticleSimulation, budget_s: float) -> None:
@@ -265,13 +242,7 @@ class EngineRecording:
 
     def close(self) -> None:
         """Send what is pending and close the file (at shutdown)."""
-        logger, self.logger = self.logger, None
-        if logger is None:
-            return
-        try:
-            logger.recorder.close()
-        except Exception as exc:
-            log.warning("closing the recording: %s", exc)
+        self.guard.close()
 
     # -- internals ---------------------------------------------------------------------------
 

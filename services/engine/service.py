@@ -26,25 +26,32 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import zenoh
 
-from shared.contract.codec import DecodeError, Message, decode, encode
+from shared.contract.codec import DecodeError, M, Message, decode, encode
 from shared.contract.demostore_api import DemoRef
-from shared.contract.messages import DemonstrationMsg, ErrorReply
-from shared.contract.session import (
-    RemoteError,
-    ServiceUnavailable,
-    open_client,
-    query,
-)
+from shared.contract.messages import DemonstrationMsg, RobotState, SceneUpdate
+from shared.contract.session import RemoteError, ServiceUnavailable, query
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
-from shared.service import Throttle, reply
+from shared.service import (
+    Refused,
+    Throttle,
+    contained,
+    declare_queryable,
+    error_payload,
+    one_line,
+    payload_of,
+    reply,
+    run_client,
+)
 
 from .config import EngineConfig
-from .core import EngineCore, SceneOutcome
+from .core import EngineCore, SceneOutcome, decode_or_error
 from .latest import LatestSlot, RateLimiter
+from .memory import EngineMemory, Remembered
 from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")
@@ -57,8 +64,14 @@ ROBOT_POLL_S = 0.1
 RELAX_CHUNK_S = 0.005
 
 
-def _error(code: str, message: str) -> bytes:
-    return encode(ErrorReply(code, " ".join(message.split())[:1000]))
+@dataclass(frozen=True)
+class _LoadRequest:
+    """A ``load`` for the control worker: a query to answer, or (``query`` None) the engine's
+    own resumption, with the scene to apply again once loaded."""
+
+    payload: bytes
+    query: zenoh.Query | None = None
+    scene: SceneUpdate | None = None
 
 
 class EngineService:
@@ -70,8 +83,10 @@ class EngineService:
         session: zenoh.Session,
         config: EngineConfig,
         recording: EngineRecording | None = None,
+        memory: EngineMemory | None = None,
     ) -> None:
         self.core = core
+        self.memory = memory or EngineMemory(None)
         self.recording = recording or EngineRecording(None, per_step=False)
         self.session = session
         self.config = config
@@ -79,7 +94,8 @@ class EngineService:
         self.lock = threading.Lock()
         self.scenes: LatestSlot[bytes] = LatestSlot()
         self._robot_sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]] | None = None  # by start()
-        self.loads: queue.Queue[tuple[zenoh.Query, bytes] | None] = queue.Queue(16)
+        self.loads: queue.Queue[_LoadRequest | None] = queue.Queue(16)
+        self._resume: Remembered | None = None  # what to load again once the demostore is up
         self._stop = threading.Event()
         self._throttle = Throttle(log)
         self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
@@ -92,9 +108,12 @@ class EngineService:
         self._status_pub = session.declare_publisher(self.topics.engine_status())
 
     def start(self) -> None:
-        """Declare the subscriber and queryables and start the workers."""
+        """Declare the subscriber and queryables and start the workers; resume what the
+        memory holds once the demostore is alive."""
         t = self.topics
-        self.session.declare_subscriber(t.scene_update(), self._on_scene)
+        self.session.declare_subscriber(
+            t.scene_update(), contained("scene", self._on_scene, self._throttle)
+        )
         # Latest wins in Zenoh itself: only the newest measurement waits for the worker.
         self._robot_sub = self.session.declare_subscriber(
             t.robot_state(), zenoh.handlers.RingChannel(1)
@@ -108,9 +127,16 @@ class EngineService:
             (t.engine_status(), lambda: self.core.status(time.time())),
         ]
         for key, build in answers:
-            self.session.declare_queryable(key, self._answer(key, build))
+            declare_queryable(self.session, key, self._answer(key, build))
         self._worker.start()
         self._controller.start()
+        self._resume = self.memory.recall()
+        if self._resume is not None:
+            log.info("resuming %r once the demostore is alive", self._resume.demo.name)
+            # history=True: a demostore that is already up is reported at once.
+            self.session.liveliness().declare_subscriber(
+                t.alive("demostore"), self._on_demostore, history=True
+            )
 
     def shutdown(self) -> None:
         """Stop the workers (the caller closes the session afterwards)."""
@@ -132,54 +158,58 @@ class EngineService:
         self.scenes.put(sample.payload.to_bytes())
 
     def _on_load(self, query_: zenoh.Query) -> None:
-        payload = query_.payload.to_bytes() if query_.payload is not None else b""
         try:
-            self.loads.put_nowait((query_, payload))
+            self.loads.put_nowait(_LoadRequest(payload_of(query_), query_))
         except queue.Full:
-            reply(query_, "", False, _error("busy", "load: too many requests, retry later"))
+            refusal = error_payload("busy", "load: too many requests, retry later")
+            reply(query_, self.topics.engine_load(), False, refusal)
 
-    def _answer(
-        self, key: str, build: Callable[[], Message | None]
-    ) -> Callable[[zenoh.Query], None]:
-        def on_query(query_: zenoh.Query) -> None:
+    def _on_demostore(self, sample: zenoh.Sample) -> None:
+        if sample.kind != zenoh.SampleKind.PUT:
+            return
+        resume, self._resume = self._resume, None  # once: the first time the store is alive
+        if resume is None:
+            return
+        request = _LoadRequest(encode(resume.demo), None, resume.scene)
+        with contextlib.suppress(queue.Full):  # a full queue: the user is loading anyway
+            self.loads.put_nowait(request)
+
+    def _answer(self, key: str, build: Callable[[], Message | None]) -> Callable[[bytes], bytes]:
+        """A late joiner's answer: ``build()`` under the lock; one that fails to build is an
+        error reply naming why (shared.service.answer), never silence."""
+
+        def handle(_payload: bytes) -> bytes:
             with self.lock:
                 msg = build()
+                loaded = self.core.demo_name is not None
             if msg is None:
-                what = "no demonstration loaded" if self.core.demo_name is None else "no scene yet"
-                reply(query_, key, False, _error("not_found", f"{key}: {what}"))
-            else:
-                reply(query_, key, True, encode(msg))
+                what = "no scene yet" if loaded else "no demonstration loaded"
+                raise Refused("not_found", f"{key}: {what}")
+            return encode(msg)
 
-        return on_query
+        return handle
 
     # -- the simulation worker ---------------------------------------------------------------
 
     def _work(self) -> None:
-        while not self._stop.is_set():
-            try:
-                self._work_until_stopped()
-            except Exception:  # a bug: say so, count it, keep serving
-                log.exception("engine worker failed; restarting it")
-                with self.lock:
-                    self.core.count("internal")
-                self._stop.wait(1.0)
-
-    def _work_until_stopped(self) -> None:
         limiter = RateLimiter(self.config.max_rate_hz)
         published = -1  # core revision last published
         last_status = -float("inf")
         while not self._stop.is_set():
-            self._take_robot_state()  # first: a scene taken below starts from the newest pose
-            taken = self.scenes.take()
-            if taken is not None:
+            try:
+                self._take_robot_state()  # first: a scene taken below starts from the newest pose
+                self._take_scene()
                 with self.lock:
-                    outcome = self.core.handle_scene(*taken)
-                    if outcome.applied:
-                        self.recording.scene_applied(self.core.scene, self.core.simulation)
-                self._log_scene(outcome)
+                    if self.core.needs_work:
+                        self._advance()
+            except Exception as exc:  # a bug: say so, count it; heartbeats and answers go on
+                text = one_line(f"engine worker failed: {type(exc).__name__}: {exc}")
+                self._throttle.warn("internal", text)
+                log.debug("engine worker failed", exc_info=True)
+                with self.lock:
+                    self.core.count("internal")
+                self._stop.wait(1.0)  # not a busy loop when the same step fails again
             with self.lock:
-                if self.core.needs_work:
-                    self._advance()
                 busy = self.core.needs_work
                 revision = self.core.revision
             now = time.monotonic()
@@ -203,13 +233,30 @@ class EngineService:
                 wait_s = limiter.wait_s(now) if pending else max(next_status, 0.0)
                 self.scenes.wait(min(wait_s, ROBOT_POLL_S))
 
+    def _take_scene(self) -> None:
+        """Decode the newest scene (off the lock: a hostile payload costs the worker, not the
+        queryables), apply it, and remember it for a restart."""
+        taken = self.scenes.take()
+        if taken is None:
+            return
+        decoded = decode_or_error(taken[0], SceneUpdate)
+        with self.lock:
+            outcome = self.core.apply_scene(decoded, taken[1])
+            scene = self.core.scene if outcome.applied else None
+            if scene is not None:
+                self.recording.scene_applied(scene, self.core.simulation)
+        self._log_scene(outcome)
+        if scene is not None:
+            self.memory.applied(scene)
+
     def _take_robot_state(self) -> None:
         """Hand the newest robot measurement to the core; log when it moves the start."""
         sample = None if self._robot_sub is None else self._robot_sub.try_recv()
         if sample is None:
             return
+        decoded = decode_or_error(sample.payload.to_bytes(), RobotState)  # off the lock
         with self.lock:
-            outcome = self.core.handle_robot_state(sample.payload.to_bytes())
+            outcome = self.core.apply_robot_state(decoded)
             if outcome is not None and outcome.applied:
                 self.recording.scene_applied(self.core.scene, self.core.simulation)
         if outcome is None:
@@ -229,13 +276,15 @@ class EngineService:
             rec.advanced(sim, self.core.converged, self.core.exhausted)
 
     def _publish(self, status_only: bool = False) -> None:
+        """Publish the trajectory (unless ``status_only``) and the status; one that cannot be
+        built is a throttled warning, and the other still goes out."""
         now = time.time()
-        with self.lock:
-            status = self.core.status(now)
-            traj = None if status_only else self.core.trajectory(now)
+        traj = None if status_only else self._build("trajectory", self.core.trajectory, now)
+        status = self._build("status", self.core.status, now)
         if traj is not None:
             self._traj_pub.put(encode(traj))
-        self._status_pub.put(encode(status))
+        if status is not None:
+            self._status_pub.put(encode(status))
         if (
             traj is not None
             and traj.converged
@@ -248,6 +297,14 @@ class EngineService:
                 traj.iteration,
                 (now - traj.source_time) * 1000.0,
             )
+
+    def _build(self, what: str, build: Callable[[float], M | None], now: float) -> M | None:
+        try:
+            with self.lock:
+                return build(now)
+        except Exception as exc:  # e.g. a non-finite energy the message refuses
+            self._throttle.warn(f"build-{what}", one_line(f"cannot build the {what}: {exc}"))
+            return None
 
     def _log_scene(self, outcome: SceneOutcome) -> None:
         if outcome.kind == "no_demonstration":
@@ -265,13 +322,35 @@ class EngineService:
 
     def _control(self) -> None:
         while not self._stop.is_set() and (item := self.loads.get()) is not None:
-            query_, payload = item
             try:
-                ok, answer = self._load(payload)
+                if item.query is None:
+                    self._resume_from(item)
+                    continue
+                ok, answer = self._load(item.payload)
             except Exception as exc:  # a bug, or the session closing under us
                 log.exception("load failed")
-                ok, answer = False, _error("internal", f"load: {type(exc).__name__}: {exc}")
-            reply(query_, self.topics.engine_load(), ok, answer)
+                ok, answer = False, error_payload("internal", f"load: {type(exc).__name__}: {exc}")
+            if item.query is not None:
+                reply(item.query, self.topics.engine_load(), ok, answer)
+
+    def _resume_from(self, item: _LoadRequest) -> None:
+        """Load the remembered demonstration and apply its scene again, unless the user loaded
+        one meanwhile (theirs wins)."""
+        with self.lock:
+            if self.core.demo_name is not None:
+                return
+        ok, _ = self._load(item.payload)
+        if not ok or item.scene is None:
+            return
+        with self.lock:
+            outcome = self.core.apply_scene(item.scene)
+            if outcome.applied:
+                self.recording.scene_applied(self.core.scene, self.core.simulation)
+        self._log_scene(outcome)
+        if outcome.applied:
+            log.info("resumed scene %s", outcome.seq)
+            self.memory.applied(item.scene)
+            self.scenes.wake()
 
     def _load(self, payload: bytes) -> tuple[bool, bytes]:
         """Fetch a demonstration from the demostore and load it; ``(ok, reply payload)``."""
@@ -296,34 +375,27 @@ class EngineService:
         except EngineError as exc:
             return self._refuse_load("invalid_demo", "bad_request", f"load {ref.name!r}: {exc}")
         log.info("loaded %r version %d (%d samples)", demo.name, demo.version, demo.times.size)
+        loaded = DemoRef(demo.name, demo.version or None)
+        self.memory.loaded(loaded)
         self.scenes.wake()  # publish the new status now
-        return True, encode(DemoRef(demo.name, demo.version or None))
+        return True, encode(loaded)
 
     def _refuse_load(self, kind: str, code: str, message: str) -> tuple[bool, bytes]:
         with self.lock:
             self.core.count(kind)
         log.warning("%s", message)
-        return False, _error(code, message)
+        return False, error_payload(code, message)
 
 
 def run(config: EngineConfig, stop: threading.Event) -> None:
     """Serve the engine over Zenoh until ``stop`` is set."""
-    core = EngineCore(config.params, config.mode)
-    log.info("engine (%s mode) waiting for the hub", config.mode)
-    session = open_client(config.connect, config.connect_timeout_s, stop)
-    if session is None:
-        return
-    with session:
+    core = EngineCore(config.params, config.mode, config.workspace)
+
+    def build(session: zenoh.Session) -> EngineService:
         recording = EngineRecording.open(
             config.run_id, config.recordings, config.viewer, per_step=config.mode == "simulate"
         )
-        service = EngineService(core, session, config, recording)
-        service.start()
-        try:
-            # Declared last: whoever sees the token can query and publish to the engine at once.
-            with session.liveliness().declare_token(service.topics.alive("engine")):
-                log.info("engine ready")
-                stop.wait()
-        finally:
-            service.shutdown()
-    log.info("engine stopped")
+        return EngineService(core, session, config, recording, EngineMemory(config.state))
+
+    log.info("engine in %s mode", config.mode)
+    run_client("engine", config, build, stop, log)

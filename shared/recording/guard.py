@@ -39,7 +39,9 @@ class GuardedRecording:
         try:
             recorder = open_recording(service, run_id, root, viewer)
         except Exception as exc:
-            log.warning("cannot record run %s under %s (%s); running without it", run_id, root, exc)
+            log.warning(
+                "cannot record run %s under %s (%s); running without recording", run_id, root, exc
+            )
             return None
         if recorder.enabled:
             log.info("recording to %s", recorder.path)
