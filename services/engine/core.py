@@ -50,6 +50,7 @@ from shared.contract.messages import (
     AdaptedTrajectory,
     DemonstrationMsg,
     EngineStatus,
+    ReferenceState,
     RobotState,
     SceneUpdate,
 )
@@ -58,6 +59,8 @@ from shared.engine.errors import EngineError, InvalidParameters
 from shared.engine.params import EngineParams
 from shared.engine.pose import quat_angle
 from shared.engine.simulation import ParticleSimulation
+
+from .references import Span, linked_spans, reference_states
 
 Mode = Literal["simulate", "solve"]
 MODES: tuple[Mode, ...] = ("simulate", "solve")
@@ -91,6 +94,8 @@ class _Loaded:
     solve_pending: bool = False
     exhausted: bool = False  # max_steps ran out before convergence
     loaded_at: float = field(default_factory=time.time)
+    spans: dict[str, Span] = field(default_factory=dict)  # the references it rests on
+    refused: SceneUpdate | None = None  # the newest scene refused since ``scene`` (stale)
 
     @property
     def reference_ids(self) -> frozenset[str]:
@@ -135,7 +140,7 @@ class EngineCore:
         previous demonstration then stays loaded.
         """
         sim = ParticleSimulation(demonstration_from_msg(demo), self.params)
-        self._loaded = _Loaded(demo, sim)
+        self._loaded = _Loaded(demo, sim, spans=linked_spans(sim))
         self.revision += 1
 
     def handle_scene(self, payload: bytes, skipped: int = 0) -> SceneOutcome:
@@ -155,6 +160,8 @@ class EngineCore:
         loaded = self._loaded
         if loaded is None:
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
+        # Refused on any of the paths below, it makes the references it names stale.
+        loaded.refused = msg
         both = {r.id for r in msg.references} & {o.id for o in msg.obstacles}
         if both:
             return self._refuse(
@@ -173,6 +180,7 @@ class EngineCore:
             self._apply(loaded, msg, self._start_for(loaded, msg))
         except EngineError as exc:
             return self._refuse("invalid_scene", f"scene {msg.seq}: {exc}")
+        loaded.refused = None
         self.scenes_applied += 1
         missing = loaded.sim.missing_references
         if missing:
@@ -338,6 +346,7 @@ class EngineCore:
             scene_seq=None if lo is None or lo.scene is None else lo.scene.seq,
             scenes_received=self.scenes_received,
             scenes_applied=self.scenes_applied,
+            references=self.reference_states(),
         )
 
     def trajectory(self, now: float) -> AdaptedTrajectory | None:
@@ -360,8 +369,14 @@ class EngineCore:
             publish_time=now,
             gripper=sim.demonstration.gripper,
             obstacles=lo.scene.obstacles,
+            references=self.reference_states(),
         )
         return self.lineage.stamp(msg, (lo.msg.name, lo.msg.version, lo.loaded_at))
+
+    def reference_states(self) -> tuple[ReferenceState, ...]:
+        """The references the trajectory rests on and their states (references.py)."""
+        lo = self._loaded
+        return () if lo is None else reference_states(lo.spans, lo.scene, lo.refused)
 
     def current_scene(self) -> SceneUpdate | None:
         """The scene adapted to now, with every reference of the demonstration (missing ones at

@@ -24,6 +24,7 @@ running trajectory's lineage; anything else is refused as ``lineage`` and the mo
 from __future__ import annotations
 
 import math
+import time
 from collections import Counter
 from dataclasses import dataclass
 from enum import Enum
@@ -36,6 +37,7 @@ from shared.robot import DriverState, Motion, ToolTrajectory
 
 from .config import RobotConfig
 from .guard import Guard
+from .lost import start_refusal, stop_reason
 from .recorder import Recorder
 
 Key = tuple[str, int]  # (demo_name, scene_seq) of an AdaptedTrajectory
@@ -108,6 +110,8 @@ class RobotCore:
         self._held_digest: str | None = None  # the digest the held execute command names
         self._halt = False  # a fork was seen: the next tick stops the arm
         self.guard = Guard()
+        self._sample: int | None = None  # the driver's sample_index at the last tick
+        self._lost_refused: Key | None = None  # the last trajectory refused by lost.py
 
     # -- inputs --------------------------------------------------------------------------
 
@@ -125,6 +129,8 @@ class RobotCore:
         """Keep the newest trajectory; a job if it retargets the motion or must be followed."""
         self.latest = msg
         self.engine_alive(now)
+        if self._check_resting(msg):
+            return None  # stopping: no retarget, no follow
         if not msg.converged:
             return None
         digest, fork = self.guard.received(msg)
@@ -134,6 +140,8 @@ class RobotCore:
                 return None  # a guiding hand is never interrupted by the engine
             return self._retarget(run, msg, digest, fork)
         if self.config.follow and (run is None or (msg.demo_name, msg.scene_seq) != _key(run)):
+            if self._refused_start("follow", msg):
+                return None
             return self._job("follow", msg, digest=digest)
         return None
 
@@ -174,6 +182,8 @@ class RobotCore:
         found = self.guard.named(cmd, self.latest)
         if found is not None:
             msg, digest = found
+            if self._refused_start("execute", msg):
+                return None
             return self._job("execute", msg, command_seq=cmd.seq, digest=digest, approved=digest)
         return Job(
             "execute",
@@ -199,6 +209,8 @@ class RobotCore:
         named = msg is not None and _key(job) == (msg.demo_name, msg.scene_seq)
         if msg is not None and named and job.digest in (None, digest):
             self.latest = msg
+            if self._refused_start(job.task, msg):
+                return None
             return self._job(
                 job.task, msg, command_seq=job.command_seq, digest=digest, approved=digest
             )
@@ -218,6 +230,38 @@ class RobotCore:
         self._commanded = None
         return Job("guide", name, None, path, generation=self.generation, reply=reply)
 
+    def _refused_start(self, task: str, msg: AdaptedTrajectory) -> bool:
+        """Refuse a motion of ``msg`` resting on a lost or stale reference (:mod:`.lost`); a
+        followed trajectory is refused once, not at every publication."""
+        what = f"{task} {msg.demo_name!r} scene {msg.scene_seq}"
+        reason = start_refusal(msg, what, time.time())
+        if reason is None:
+            return False
+        key = (msg.demo_name, msg.scene_seq)
+        if task != "follow" or key != self._lost_refused:
+            self.refuse("lost_reference", reason)
+        self._lost_refused = key
+        return True
+
+    def _check_resting(self, msg: AdaptedTrajectory) -> bool:
+        """Whether to stop the running motion (at the next tick; queued jobs dropped) because
+        ``msg`` says a reference it still rests on is lost or stale (:mod:`.lost`, the policy)."""
+        run = self.execution.job if self.execution is not None else None
+        if not self._executing or run is None or run.task == "guide":
+            return False
+        if msg.demo_name != run.demo_name or run.trajectory is None:
+            return False
+        times = run.trajectory.times
+        reached = None if self._sample is None else float(times[min(self._sample, times.size - 1)])
+        reason = stop_reason(msg, reached, time.time())
+        if reason is None:
+            return False
+        if not self._halt:  # said once, however many trajectories arrive before the tick
+            self.refuse("lost_reference", f"{run.task} {run.demo_name!r}: {reason}")
+            self._halt = True
+            self.stop()
+        return True
+
     # -- the worker's side ---------------------------------------------------------------
 
     def current(self, job: Job) -> bool:
@@ -235,6 +279,7 @@ class RobotCore:
 
     def tick(self, state: DriverState, now: float) -> Tick:
         """After each measurement at monotonic ``now`` [s]: record it, check the watchdog."""
+        self._sample = state.sample_index
         if self.recorder is not None:
             self._record(state)
         executing = self._moving(state)

@@ -1,0 +1,110 @@
+"""The engine says which references its trajectory rests on, and whether any is lost or stale."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from engine_stack import example, moved_scene
+
+from services.engine.core import EngineCore
+from shared.contract.codec import decode, encode
+from shared.contract.convert import demonstration_to_msg
+from shared.contract.messages import (
+    AdaptedTrajectory,
+    EngineStatus,
+    LostReference,
+    ReferenceEntry,
+    ReferenceState,
+    SceneUpdate,
+)
+from shared.engine.model import Demonstration
+
+MOVED_CUP = (0.59, -0.03, 0.045)  # [m]
+
+
+@pytest.fixture(scope="module")
+def demo() -> Demonstration:
+    return example()
+
+
+def states(msg: AdaptedTrajectory | EngineStatus | None) -> dict[str, tuple[str, float | None]]:
+    assert msg is not None
+    return {r.id: (r.state, r.since) for r in msg.references}
+
+
+def test_the_trajectory_rests_on_the_references_linked_to_it_within_their_spans(
+    demo: Demonstration,
+) -> None:
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))
+    assert states(core.status(1.0)) == {
+        "cup": ("demonstrated", None),
+        "tray": ("demonstrated", None),
+    }
+    assert core.handle_scene(encode(moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1))).applied
+    traj = core.trajectory(2.0)
+    assert traj is not None and states(traj) == {
+        "cup": ("current", None),
+        "tray": ("current", None),
+    }
+    cup, tray = traj.references
+    # The cup is grasped before the tray is reached: its span ends before the tray's begins.
+    t0, t1 = float(traj.times[0]), float(traj.times[-1])
+    assert t0 <= cup.start < cup.end < tray.start < tray.end <= t1
+    near = np.linalg.norm(demo.poses[:, :3] - demo.references[0].pose[:3], axis=1)
+    d_max = 4.0 * max(r.radius for r in demo.references)
+    assert float(demo.times[np.flatnonzero(near < d_max).max()]) == pytest.approx(cup.end)
+
+
+def test_a_lost_reference_is_lost_in_the_trajectory_and_the_status_until_seen_again(
+    demo: Demonstration,
+) -> None:
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))
+    seen = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1)
+    assert core.handle_scene(encode(seen)).applied
+    lost = replace(
+        seen, seq=2, source_time=seen.source_time + 2.0, lost=(LostReference("cup", 5.0),)
+    )
+    outcome = core.handle_scene(encode(lost))
+    assert outcome.applied and outcome.warning is None  # the cup stays at its last pose
+    assert states(core.trajectory(3.0)) == {"cup": ("lost", 5.0), "tray": ("current", None)}
+    assert states(core.status(3.0))["cup"] == ("lost", 5.0)
+    # Over the wire too, for the robot and pbd.
+    wire = decode(encode(core.trajectory(3.0)), AdaptedTrajectory)  # type: ignore[arg-type]
+    assert [(r.id, r.state, r.trusted) for r in wire.references] == [
+        ("cup", "lost", False),
+        ("tray", "current", True),
+    ]
+    never = replace(seen, seq=3, references=seen.references[1:], lost=(LostReference("cup"),))
+    assert core.handle_scene(encode(never)).applied  # a restarted camera that never saw it
+    assert states(core.trajectory(4.0))["cup"] == ("lost", None)
+    found = replace(seen, seq=4, source_time=seen.source_time + 3.0)
+    assert core.handle_scene(encode(found)).applied
+    assert states(core.trajectory(5.0)) == {"cup": ("current", None), "tray": ("current", None)}
+
+
+def test_a_refused_newer_scene_makes_the_references_it_names_stale(demo: Demonstration) -> None:
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))
+    seen = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1)
+    assert core.handle_scene(encode(seen)).applied
+    cup = next(r for r in seen.references if r.id == "cup")
+    both = SceneUpdate((cup,), seen.source_time + 1.0, 2, obstacles=(cup,))  # refused
+    assert not core.handle_scene(encode(both)).applied
+    traj = core.trajectory(6.0)
+    assert traj is not None and traj.scene_seq == 1  # the plan is the old scene's...
+    assert states(traj) == {"cup": ("stale", both.source_time), "tray": ("current", None)}
+    assert core.handle_scene(encode(replace(seen, seq=3))).applied  # ...until one is applied
+    assert states(core.trajectory(7.0)) == {"cup": ("current", None), "tray": ("current", None)}
+    core.handle_scene(b"garbage")  # a payload that names nothing makes nothing stale
+    assert states(core.trajectory(8.0))["cup"] == ("current", None)
+
+
+def test_old_payloads_without_the_new_fields_still_decode() -> None:
+    scene = SceneUpdate((ReferenceEntry("cup", np.array([0.5, 0, 0, 0, 0, 0, 1.0]), 0.04),), 1.0, 1)
+    assert decode(encode(scene), SceneUpdate).lost == ()
+    with pytest.raises(ValueError, match="state: 'gone' is not one of current, lost, stale"):
+        ReferenceState("cup", "gone")
