@@ -6,7 +6,8 @@ import argparse
 from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
-from shared.service import add_client_arguments, configure_logging, serve
+from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.runtime import serve
 
 from .service import DemostoreConfig, log, run
 

@@ -18,7 +18,8 @@ from pathlib import Path
 import zenoh
 
 from shared.contract.topics import DEFAULT_PREFIX, DEMOSTORE_OPS, Topics
-from shared.service import error_payload, payload_of, reply, run_client
+from shared.service.replies import error_payload, payload_of, reply
+from shared.service.runtime import run_client
 
 from .handlers import handle
 from .store import DemoStore

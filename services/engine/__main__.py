@@ -10,7 +10,8 @@ from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import FORCE_LAWS, EngineParams
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.service import add_client_arguments, configure_logging, serve
+from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.runtime import serve
 
 from .config import EngineConfig
 from .core import MODES

@@ -27,7 +27,7 @@ from pathlib import Path
 from shared.contract.codec import DecodeError, decode, encode
 from shared.contract.demostore_api import DemoRef
 from shared.contract.messages import SceneUpdate
-from shared.service import Throttle
+from shared.service.throttle import Throttle
 
 log = logging.getLogger("services.engine.memory")
 

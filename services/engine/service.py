@@ -36,17 +36,11 @@ from shared.contract.messages import DemonstrationMsg, RobotState, SceneUpdate
 from shared.contract.session import RemoteError, ServiceUnavailable, query
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
-from shared.service import (
-    Refused,
-    Throttle,
-    contained,
-    declare_queryable,
-    error_payload,
-    one_line,
-    payload_of,
-    reply,
-    run_client,
-)
+from shared.service.callbacks import contained
+from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
+from shared.service.runtime import run_client
+from shared.service.text import one_line
+from shared.service.throttle import Throttle
 
 from .config import EngineConfig
 from .core import EngineCore, SceneOutcome, decode_or_error

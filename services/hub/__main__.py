@@ -8,7 +8,8 @@ from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.security.identity import SecurityError
-from shared.service import configure_logging, serve
+from shared.service.lifecycle import configure_logging
+from shared.service.runtime import serve
 
 from .hub import HubConfig, HubRefused, log, run
 

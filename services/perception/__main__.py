@@ -24,7 +24,7 @@ from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
 from shared.perception.sources import FrameSource
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.service import add_client_arguments, configure_logging, stop_on_signals
+from shared.service.lifecycle import add_client_arguments, configure_logging, stop_on_signals
 
 from .config import PerceptionConfig, lost_after_error
 from .core import PerceptionCore

@@ -26,7 +26,8 @@ from shared.contract.session import has_subscribers, open_client
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
 from shared.perception.sources import Frame, FrameSource
-from shared.service import Throttle, reply
+from shared.service.replies import reply
+from shared.service.throttle import Throttle
 
 from .config import PerceptionConfig
 from .core import FrameOutcome, PerceptionCore

@@ -11,7 +11,8 @@ from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
 from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
-from shared.service import add_client_arguments, configure_logging, serve
+from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.runtime import serve
 
 from .config import RobotConfig
 from .core import RobotCore

@@ -8,7 +8,7 @@ import zenoh
 
 from shared.contract.codec import encode
 from shared.contract.messages import ErrorReply
-from shared.service import reply as session_reply
+from shared.service.replies import reply as session_reply
 
 log = logging.getLogger("services.robot")
 

@@ -11,7 +11,7 @@ from collections.abc import Callable
 
 import zenoh
 
-from .replies import one_line
+from .text import one_line
 from .throttle import Throttle
 
 

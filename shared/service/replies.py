@@ -17,11 +17,9 @@ import zenoh
 from shared.contract.codec import DecodeError, encode
 from shared.contract.messages import ErrorReply
 
-log = logging.getLogger("shared.service")
+from .text import one_line
 
-#: Longest error text a reply or a status carries [characters]: a querier prints it on one
-#: line, and a status field holds at most shared.contract.fields.MAX_STRING.
-MAX_ERROR_CHARS = 1000
+log = logging.getLogger("shared.service")
 
 #: A query handler: the request payload (empty without one) to the reply payload.
 Handler = Callable[[bytes], bytes]
@@ -34,13 +32,6 @@ class Refused(Exception):
         self.code = code
         self.message = message
         super().__init__(f"{code}: {message}")
-
-
-def one_line(text: str, limit: int = MAX_ERROR_CHARS) -> str:
-    """``text`` folded onto one line and cut to at most ``limit`` characters (an ellipsis says
-    so): error texts are bounded where they are made, whatever a hostile input put in them."""
-    folded = " ".join(text.split())
-    return folded if len(folded) <= limit else folded[: limit - 1] + "…"
 
 
 def error_payload(code: str, message: str) -> bytes:
