@@ -134,7 +134,11 @@ class RobotService:
         msg = self.decode(sample.payload.to_bytes(), AdaptedTrajectory, "engine/trajectory")
         if isinstance(msg, AdaptedTrajectory):
             with self.lock:
+                refused = sum(self.core.errors.values())
                 job = self.core.on_trajectory(msg, time.monotonic())
+                refused = sum(self.core.errors.values()) > refused
+            if refused:  # a trajectory not of the running motion's lineage, say (guard.py)
+                self._warn("trajectory", self.core.error or "")
             if job is not None:
                 self.enqueue(job)
 
