@@ -18,6 +18,15 @@ from shared.contract.session import init_rust_logging
 from shared.recording import new_run_id
 from shared.recording.options import check_run_id
 from shared.recording.recorder import viewer_url
+from shared.recording.segments import (
+    CAP_ENV,
+    DEFAULT_MAX_BYTES,
+    DEFAULT_SEGMENT_BYTES,
+    MIB,
+    SEGMENT_ENV,
+    PolicyError,
+    SegmentPolicy,
+)
 from shared.security.identity import Identity, SecurityError
 
 from .launcher import SECURE_ENDPOINT, LaunchConfig, run
@@ -71,6 +80,19 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         choices=("simulate", "solve"),
         help="override the engine's --mode (make up MODE=simulate records every RK4 step)",
     )
+    parser.add_argument(
+        "--recording-cap",
+        type=float,
+        metavar="MIB",
+        help="keep at most this much recording per service per run, dropping the oldest "
+        f"segments (default {DEFAULT_MAX_BYTES // MIB}; docs/recording.md)",
+    )
+    parser.add_argument(
+        "--recording-segment",
+        type=float,
+        metavar="MIB",
+        help=f"size of one recording segment (default {DEFAULT_SEGMENT_BYTES // MIB})",
+    )
     parser.add_argument("--down", action="store_true", help="stop the launcher running here")
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
@@ -80,6 +102,15 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         except ValueError as exc:
             parser.error(str(exc))
     endpoint = args.endpoint or (defaults.endpoint if args.identities is None else SECURE_ENDPOINT)
+    recording_env = {
+        name: str(value)
+        for name, value in ((CAP_ENV, args.recording_cap), (SEGMENT_ENV, args.recording_segment))
+        if value is not None
+    }
+    try:
+        SegmentPolicy.from_env({**os.environ, **recording_env})
+    except PolicyError as exc:
+        parser.error(str(exc))
     config = LaunchConfig(
         endpoint=endpoint,
         identities=args.identities,
@@ -89,6 +120,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         run_id=args.run_id or new_run_id(),
         viewer=args.viewer,
         engine_mode=args.engine_mode,
+        env=recording_env,
     )
     return config, args.down
 

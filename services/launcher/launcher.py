@@ -23,7 +23,7 @@ import socket
 import sys
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass, field
 from functools import partial
@@ -73,6 +73,8 @@ class LaunchConfig:
         identities: the directory of ``pbd secure init`` (``make up SECURE=1``): every process
             gets ``--identity <identities>/<name>``, the setup commands and the launcher's own
             session the operator's; None: plain TCP as before.
+        env: extra environment of every child (the recording size policy,
+            ``PBD_RECORDING_CAP_MB`` and ``PBD_RECORDING_SEGMENT_MB``).
     """
 
     endpoint: str = "tcp/127.0.0.1:7447"
@@ -85,6 +87,7 @@ class LaunchConfig:
     viewer: str | None = None
     engine_mode: str | None = None
     identities: Path | None = None
+    env: Mapping[str, str] = field(default_factory=dict)
 
     def identity(self, role: str) -> Path | None:
         """The identity directory of ``role`` (a process name, or ``operator``), if secure."""
@@ -140,6 +143,7 @@ class Launcher:
             "RUST_LOG": os.environ.get("RUST_LOG", RUST_LOG_DEFAULT),
             "PBD_CONNECT": config.endpoint,
             "PBD_RUN_ID": config.run_id,
+            **config.env,
         }
 
     @property

@@ -30,7 +30,7 @@ class RestartPolicy:
         loop_after: failures in a row from which the log calls it a crash loop.
     """
 
-    first_delay_s: float = 0.2
+    first_delay_s: float = 0.1
     factor: float = 2.0
     max_delay_s: float = 30.0
     stable_after_s: float = 30.0

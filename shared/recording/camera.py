@@ -89,6 +89,7 @@ class CameraLogger:
             rr.Transform3D(
                 translation=self._pose[:3], quaternion=rr.Quaternion(xyzw=self._pose[3:])
             ),
+            carry=True,
         )
         rec.log(
             paths.CAMERA_IMAGE,
@@ -97,6 +98,7 @@ class CameraLogger:
                 resolution=[float(resolution[0]), float(resolution[1])],
                 camera_xyz=rr.ViewCoordinates.RDF,
             ),
+            carry=True,
         )
 
     def log_image(

@@ -37,7 +37,8 @@ class GuardedRecording:
             log.info("no --run-id: not recording")
             return None
         try:
-            recorder = open_recording(service, run_id, root, viewer)
+            # append: a service the launcher restarted continues the run in a new segment.
+            recorder = open_recording(service, run_id, root, viewer, append=True)
         except Exception as exc:
             log.warning(
                 "cannot record run %s under %s (%s); running without recording", run_id, root, exc

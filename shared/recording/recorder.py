@@ -12,7 +12,9 @@ Choices, measured with rerun-sdk 0.41 (docs/recording.md):
   TCP connection there: with nothing listening, ``set_sinks`` with a ``GrpcSink`` blocks 5 s and
   closing waits 5 s more, which a service must not do at start-up;
 - ``RERUN=off`` (also ``0``, ``false``, as rerun reads it) gives a recorder that does nothing and
-  writes no file, and the loggers skip their work.
+  writes no file, and the loggers skip their work;
+- the size is bounded (:mod:`.segments`): the file is cut into numbered segments, each starting
+  with the recording's static data again, and a service keeps at most a cap of them per run.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import logging
 import os
 import re
 import socket
+import time
 from collections.abc import Callable, Iterable
 from datetime import UTC, datetime
 from pathlib import Path
@@ -32,6 +35,7 @@ import rerun.blueprint as rrb
 
 from .blueprint import default_blueprint
 from .paths import ITERATION, SOURCE_TIME
+from .segments import MIB, SegmentPolicy, next_index, prune, segment_path
 
 log = logging.getLogger(__name__)
 
@@ -109,17 +113,35 @@ class Recorder:
     """The recording stream of one service in one run; a no-op when ``stream`` is None.
 
     Loggers call :meth:`set_time` then :meth:`log`; :meth:`close` (or the ``with`` block) flushes
-    and ends the stream. Methods never raise because a viewer went away.
+    and ends the stream. Methods never raise because a viewer went away. With a ``policy`` the
+    file is cut into segments (:mod:`.segments`); ``path`` is the segment being written.
     """
 
     def __init__(
-        self, service: str, run_id: str, stream: rr.RecordingStream | None, path: Path | None
+        self,
+        service: str,
+        run_id: str,
+        stream: rr.RecordingStream | None,
+        path: Path | None,
+        *,
+        policy: SegmentPolicy | None = None,
+        index: int = 0,
+        viewer: str | None = None,
     ) -> None:
         self.service = service
         self.run_id = run_id
         self.path = path
         self._stream = stream
         self._before_close: list[Callable[[], None]] = []
+        self._policy = policy
+        self._index = index
+        self._viewer = viewer  # a gRPC URL that listened at open: every segment streams to it
+        self._next_check = 0.0
+        # What each new segment starts with: static data by entity path, imported files, layout.
+        self._statics: dict[str, tuple[rr.AsComponents, ...]] = {}
+        self._files: dict[tuple[Path, str], None] = {}
+        self._blueprint: rrb.Blueprint | None = None
+        self._pruned = False
 
     @property
     def enabled(self) -> bool:
@@ -140,11 +162,20 @@ class Recorder:
         if source_time is not None:
             self._stream.set_time(SOURCE_TIME, timestamp=source_time)
 
-    def log(self, entity_path: str, *data: rr.AsComponents, static: bool = False) -> None:
-        """Log archetypes at ``entity_path`` at the current time (or for all times if static)."""
+    def log(
+        self, entity_path: str, *data: rr.AsComponents, static: bool = False, carry: bool = False
+    ) -> None:
+        """Log archetypes at ``entity_path`` at the current time (or for all times if static).
+
+        ``carry``: also log them, static, at the start of every later segment (the camera's
+        calibration: a segment without it could not place its images).
+        """
         if self._stream is None or not data:
             return
         self._stream.log(entity_path, data[0], *data[1:], static=static)
+        if static or carry:
+            self._statics[entity_path] = data
+        self._check_size()
 
     def send_columns(
         self,
@@ -155,6 +186,7 @@ class Recorder:
         """Send several rows of ``entity_path`` at once, at the times in ``indexes``."""
         if self._stream is not None:
             self._stream.send_columns(entity_path, indexes, columns)
+            self._check_size()
 
     def before_close(self, hook: Callable[[], None]) -> None:
         """Call ``hook`` when the recorder closes, before the final flush (loggers send what
@@ -168,11 +200,59 @@ class Recorder:
         self._stream.log_file_from_path(
             file_path, entity_path_prefix=entity_path_prefix, static=static
         )
+        if static:
+            self._files[(file_path, entity_path_prefix)] = None
+        self._check_size()
 
     def send_blueprint(self, blueprint: rrb.Blueprint) -> None:
         """Send the viewer layout (the recorder sends :func:`default_blueprint` when opened)."""
         if self._stream is not None:
             self._stream.send_blueprint(blueprint, make_active=True, make_default=True)
+            self._blueprint = blueprint
+
+    def _check_size(self) -> None:
+        """Start a new segment once this one has reached the policy's size (looked at once per
+        ``check_period_s`` of the policy: a ``stat`` per call would cost at 1 kHz)."""
+        if self._policy is None or self.path is None:
+            return
+        now = time.monotonic()
+        if now < self._next_check:
+            return
+        self._next_check = now + self._policy.check_period_s
+        try:
+            size = self.path.stat().st_size
+        except OSError:  # deleted under us: rerun goes on writing the open file
+            return
+        if size >= self._policy.segment_bytes:
+            self._rotate()
+
+    def _rotate(self) -> None:
+        """Go on in the next segment, starting it with the static data; prune the oldest."""
+        assert self._stream is not None and self.path is not None and self._policy is not None
+        folder = self.path.parent
+        self._index = max(self._index + 1, next_index(folder, self.service))
+        path = segment_path(folder, self.service, self._index)
+        self._stream.set_sinks(*_sinks(path, self._viewer))  # flushes and closes the old file
+        self.path = path
+        self._stream.send_recording_name(f"{self.run_id} {self.service}")
+        if self._blueprint is not None:
+            self.send_blueprint(self._blueprint)
+        for entity_path, data in self._statics.items():
+            self._stream.log(entity_path, data[0], *data[1:], static=True)
+        for file_path, prefix in self._files:
+            self._stream.log_file_from_path(file_path, entity_path_prefix=prefix, static=True)
+        log.info("recording of %s continues in %s", self.service, path)
+        deleted = prune(folder, self.service, self._policy.max_segments)
+        if deleted and not self._pruned:
+            self._pruned = True
+            log.warning(
+                "recording of %s reached its cap of %.0f MiB in run %s: from now on its oldest "
+                "segment is deleted for each new one (first: %s)",
+                self.service,
+                self._policy.max_bytes / MIB,
+                self.run_id,
+                deleted[0].name,
+            )
 
     def flush(self, timeout: float = CLOSE_FLUSH_TIMEOUT) -> None:
         """Push what is logged so far to the sinks, waiting at most ``timeout`` [s]."""
@@ -210,18 +290,32 @@ def recording_id(run_id: str) -> str:
     return f"{APPLICATION_ID}-{run_id}"
 
 
+def _sinks(path: Path, viewer: str | None) -> list[rr.FileSink | rr.GrpcSink]:
+    """A footer-less file sink at ``path``, and the viewer's gRPC sink if there is one."""
+    sinks: list[rr.FileSink | rr.GrpcSink] = [rr.FileSink(path, write_footer=False)]
+    if viewer is not None:
+        sinks.append(rr.GrpcSink(viewer))
+    return sinks
+
+
 def open_recording(
     service: str,
     run_id: str,
     root: Path = DEFAULT_ROOT,
     viewer: str | None = None,
     blueprint: rrb.Blueprint | None = None,
+    *,
+    append: bool = False,
+    policy: SegmentPolicy | None = None,
 ) -> Recorder:
     """Open the recording of ``service`` in run ``run_id``: ``<root>/<run_id>/<service>.rrd``.
 
     ``viewer`` (``host:port`` or a ``rerun+http://…/proxy`` URL) also streams live to a viewer,
     if one is listening there; otherwise a warning is logged and only the file is written.
     ``blueprint`` replaces :func:`default_blueprint`. With ``RERUN=off`` nothing is written.
+    ``append``: a service restarted in the same run starts a new segment after those of its
+    predecessor instead of overwriting ``<service>.rrd``. ``policy`` bounds the size
+    (default: :meth:`SegmentPolicy.from_env`; raises :class:`~.segments.PolicyError` if bad).
     """
     if not _SERVICE.fullmatch(service):
         raise ValueError(f"service name {service!r}: letters, digits, '_' or '-' only")
@@ -229,18 +323,22 @@ def open_recording(
         raise ValueError(f"run id {run_id!r}: one folder name, e.g. from new_run_id()")
     if rerun_disabled():
         return Recorder(service, run_id, None, None)
-    path = root / run_id / f"{service}.rrd"
-    path.parent.mkdir(parents=True, exist_ok=True)
+    policy = policy or SegmentPolicy.from_env()
+    folder = root / run_id
+    folder.mkdir(parents=True, exist_ok=True)
+    index = next_index(folder, service) if append else 0
+    path = segment_path(folder, service, index)
     stream = rr.RecordingStream(APPLICATION_ID, recording_id=recording_id(run_id))
-    sinks: list[rr.FileSink | rr.GrpcSink] = [rr.FileSink(path, write_footer=False)]
+    url = None
     if viewer is not None:
         url = viewer_url(viewer)
-        if viewer_listening(url):
-            sinks.append(rr.GrpcSink(url))
-        else:
+        if not viewer_listening(url):
             log.warning("no rerun viewer at %s: recording to %s only", url, path)
-    stream.set_sinks(*sinks)
+            url = None
+    stream.set_sinks(*_sinks(path, url))
     stream.send_recording_name(f"{run_id} {service}")
-    recorder = Recorder(service, run_id, stream, path)
+    recorder = Recorder(service, run_id, stream, path, policy=policy, index=index, viewer=url)
     recorder.send_blueprint(blueprint or default_blueprint())
+    if append:
+        prune(folder, service, policy.max_segments)  # a restart counts against the same cap
     return recorder

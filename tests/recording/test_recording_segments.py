@@ -1,0 +1,112 @@
+"""The size policy: a recording is cut into numbered segments, each opening with the static data
+again; a service keeps at most its cap per run; a restarted service appends instead of
+overwriting; the settings come from the environment and bad ones are refused in one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import rerun as rr
+from recording_readback import entity_paths, has_blueprint, recording_ids, rows
+
+from shared.recording import new_run_id, open_recording, paths, recording_id
+from shared.recording.segments import (
+    CAP_ENV,
+    DEFAULT_MAX_BYTES,
+    DEFAULT_SEGMENT_BYTES,
+    MIB,
+    SEGMENT_ENV,
+    PolicyError,
+    SegmentPolicy,
+    segments,
+    total_bytes,
+)
+
+KIB = 1024
+SEGMENT = 64 * KIB
+CAP = 4 * SEGMENT
+ROW_POINTS = 200  # one row of Points3D: ~2.4 KiB, so a segment holds ~25 rows
+
+
+def _flood(rec_root: Path, run: str, rows_n: int, policy: SegmentPolicy) -> None:
+    rng = np.random.default_rng(0)
+    with open_recording("engine", run, rec_root, policy=policy) as rec:
+        rec.log(paths.ENGINE_DEMONSTRATION, rr.LineStrips3D([[[0, 0, 0], [1, 1, 1]]]), static=True)
+        rec.set_time(source_time=0.0)
+        rec.log(
+            paths.CAMERA_IMAGE, rr.Pinhole(focal_length=500.0, width=640, height=480), carry=True
+        )
+        for i in range(rows_n):
+            rec.set_time(iteration=i)
+            rec.log(paths.ENGINE_PARTICLES, rr.Points3D(rng.random((ROW_POINTS, 3))))
+            rec.flush()  # on disk now, so that the size the recorder sees is the real one
+
+
+def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> None:
+    run = new_run_id()
+    policy = SegmentPolicy(segment_bytes=SEGMENT, max_bytes=CAP, check_period_s=0.0)
+    _flood(tmp_path, run, 400, policy)  # ~1 MB written: 4x the cap
+    folder = tmp_path / run
+    kept = segments(folder, "engine")
+    assert len(kept) == policy.max_segments == 4
+    assert kept[0][0] >= 8  # ~16 segments were written, the oldest deleted
+    assert not (folder / "engine.rrd").exists()
+    # The cap, plus what one check period lets a segment overshoot (a row, with period 0).
+    assert total_bytes(folder, "engine") <= CAP + 4 * 8 * KIB
+    newest = kept[-1][1]
+    # Every segment opens on its own: static data, the carried calibration, the layout, the id.
+    for _, segment in kept:
+        assert recording_ids(segment) == {recording_id(run)}
+        assert has_blueprint(segment)
+        assert {paths.ENGINE_DEMONSTRATION, paths.CAMERA_IMAGE} <= entity_paths(segment)
+        assert rows(segment, paths.ENGINE_DEMONSTRATION, "LineStrips3D:strips", static=True).values
+    its = rows(newest, paths.ENGINE_PARTICLES, "Points3D:positions").iterations
+    assert its[-1] == 399  # the newest data is what is kept
+
+
+def test_below_a_segment_nothing_changes(tmp_path: Path) -> None:
+    run = new_run_id()
+    _flood(tmp_path, run, 5, SegmentPolicy(segment_bytes=SEGMENT, max_bytes=CAP))
+    assert [p.name for _, p in segments(tmp_path / run, "engine")] == ["engine.rrd"]
+
+
+def test_a_restarted_service_appends_a_segment_instead_of_overwriting(tmp_path: Path) -> None:
+    run = new_run_id()
+    for k in range(3):
+        with open_recording("robot", run, tmp_path, append=True) as rec:
+            rec.set_time(iteration=k)
+            rec.log("robot/marker", rr.Points3D([[float(k), 0.0, 0.0]]))
+    names = [p.name for _, p in segments(tmp_path / run, "robot")]
+    assert names == ["robot.rrd", "robot.1.rrd", "robot.2.rrd"]
+    for k, name in enumerate(names):
+        got = rows(tmp_path / run / name, "robot/marker", "Points3D:positions")
+        assert got.iterations == [k]
+    # Without append (a tool writing one file per run), the file is replaced as before.
+    with open_recording("robot", run, tmp_path):
+        pass
+    assert len(segments(tmp_path / run, "robot")) == 3
+
+
+def test_the_policy_comes_from_the_environment() -> None:
+    assert SegmentPolicy.from_env({}) == SegmentPolicy(DEFAULT_SEGMENT_BYTES, DEFAULT_MAX_BYTES)
+    got = SegmentPolicy.from_env({CAP_ENV: "100", SEGMENT_ENV: "2.5"})
+    assert (got.max_bytes, got.segment_bytes) == (100 * MIB, int(2.5 * MIB))
+    assert got.max_segments == 40
+
+
+@pytest.mark.parametrize(
+    ("env", "message"),
+    [
+        ({CAP_ENV: "lots"}, "PBD_RECORDING_CAP_MB='lots': expected a size in MiB"),
+        ({CAP_ENV: "0"}, "expected a positive size"),
+        ({SEGMENT_ENV: "-3"}, "expected a positive size"),
+        ({SEGMENT_ENV: "nan"}, "expected a positive size"),
+        ({CAP_ENV: "10", SEGMENT_ENV: "64"}, "smaller than one segment"),
+    ],
+)
+def test_bad_settings_are_refused_in_one_line(env: dict[str, str], message: str) -> None:
+    with pytest.raises(PolicyError, match=message) as info:
+        SegmentPolicy.from_env(env)
+    assert "\n" not in str(info.value)
