@@ -6,13 +6,14 @@ import argparse
 import threading
 from pathlib import Path
 
-from shared.contract.session import open_client
+import zenoh
+
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
 from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
 from shared.service.lifecycle import add_client_arguments, configure_logging
-from shared.service.runtime import serve
+from shared.service.runtime import run_client, serve
 
 from .config import RobotConfig
 from .core import RobotCore
@@ -94,25 +95,19 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         retime=config.retime,
     )
     driver = make_driver(config.backend, driver_config)
-    log.info("robot (%s backend) waiting for the hub", config.backend)
-    session = open_client(config.connect, config.connect_timeout_s, stop, config.identity)
-    if session is None:
-        return
-    with session:
+
+    def build(session: zenoh.Session) -> RobotService:
         driver.connect()
         # The driver's own URDF, so that the recorded joints are the ones it reports.
         urdf = Path(arm.source) if Path(arm.source).is_file() else BUNDLED_URDF
         recording = RobotRecording.open(config.run_id, config.recordings, config.viewer, urdf)
-        service = RobotService(RobotCore(config), driver, session, config, recording)
-        service.start()
-        try:
-            # Declared last: whoever sees the token can command the robot at once.
-            with session.liveliness().declare_token(service.topics.alive("robot")):
-                log.info("robot ready at %s", driver.state().tool_pose.round(4).tolist())
-                stop.wait()
-        finally:
-            service.shutdown()
-    log.info("robot stopped")
+        return RobotService(RobotCore(config), driver, session, config, recording)
+
+    def ready() -> str:
+        return f" at {driver.state().tool_pose.round(4).tolist()}"
+
+    log.info("robot: %s backend", config.backend)
+    run_client("robot", config, build, stop, log, ready=ready)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -34,6 +34,7 @@ from shared.contract.lineage import short, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand
 from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.robot import DriverState, Motion, ToolTrajectory
+from shared.service.text import one_line
 
 from .config import RobotConfig
 from .guard import Guard
@@ -116,9 +117,10 @@ class RobotCore:
     # -- inputs --------------------------------------------------------------------------
 
     def refuse(self, kind: str, message: str) -> None:
-        """Count and remember a refused input (the adapter logs it)."""
+        """Count and remember a refused input (the adapter logs it). The text is bounded here,
+        where it is kept: a refusal quoting a hostile name must not make the status unbuildable."""
         self.errors[kind] += 1
-        self.error = message
+        self.error = one_line(message)
         self.revision += 1
 
     def engine_alive(self, now: float) -> None:

@@ -1,75 +1,57 @@
-"""The robot service's teaching and guiding queryables (``robot/teach/*``, ``robot/guide``).
+"""The robot's teaching and guiding requests: decoded messages in, replies or refusals out.
 
-They run on Zenoh callback threads and only touch the core under the service's lock; a guided
-path is queued for the worker, which solves its IK and answers the query.
+Pure functions of the :class:`RobotCore` (no Zenoh, no lock, no driver): the adapter
+(service.py) decodes the request, calls them under its lock and encodes what they return; a
+refusal is raised as :class:`~shared.service.replies.Refused` and answered as an error reply.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import logging
 
 import numpy as np
-import zenoh
 
-from shared.contract.codec import encode
 from shared.contract.messages import DemonstrationMsg
 from shared.contract.robot_api import TeachStart
 from shared.robot import ToolTrajectory
-from shared.robot.playback import PlaybackDriver
+from shared.service.replies import Refused
 
-from .recorder import TeachError
-from .replies import error_payload as _error
-from .replies import log
-from .replies import reply as _reply
+from .core import Job, RobotCore
+from .recorder import Recorder, TeachError
 
-if TYPE_CHECKING:
-    from .service import RobotService
+log = logging.getLogger("services.robot")
 
 
-def on_teach_start(service: RobotService, query_: zenoh.Query) -> None:
-    """Start recording (``robot/teach/start``)."""
-    key = service.topics.robot_teach("start")
-    raw = query_.payload.to_bytes() if query_.payload is not None else b""
-    msg = service.decode(raw, TeachStart, key)
-    if not isinstance(msg, TeachStart):
-        _reply(query_, key, False, _error("bad_request", service.core.error or "bad request"))
-        return
-    with service.lock:
-        service.core.teach_start(msg)
+def teach_start(core: RobotCore, msg: TeachStart) -> None:
+    """Start recording (``robot/teach/start``); a running recording is discarded."""
+    core.teach_start(msg)
     log.info("teach: recording %r (%d references)", msg.name, len(msg.references))
-    _reply(query_, key, True, encode(service.status()))
 
 
-def on_teach_stop(service: RobotService, query_: zenoh.Query) -> None:
-    """End the recording and answer it as a demonstration (``robot/teach/stop``)."""
-    key = service.topics.robot_teach("stop")
-    with service.lock:
-        recorded = service.core.teach_stop()
+def teach_stop(core: RobotCore) -> Recorder:
+    """End the recording (``robot/teach/stop``): the finished one, or ``not_found``."""
+    recorded = core.teach_stop()
     if recorded is None:
-        _reply(query_, key, False, _error("not_found", "no recording (pbd teach start NAME)"))
-        return
+        raise Refused("not_found", "no recording (pbd teach start NAME)")
+    return recorded
+
+
+def demonstration(recorded: Recorder) -> DemonstrationMsg:
+    """The recording as a demonstration (``bad_request`` if too short or still); no lock
+    needed: a finished recording is not written to any more."""
     try:
         demo = recorded.demonstration()
     except TeachError as exc:
-        _reply(query_, key, False, _error("bad_request", str(exc)))
-        return
+        raise Refused("bad_request", str(exc)) from None
     log.info("teach: %r recorded, %d samples", demo.name, demo.times.size)
-    _reply(query_, key, True, encode(demo))
+    return demo
 
 
-def on_guide(service: RobotService, query_: zenoh.Query) -> None:
-    """Queue a path for the simulated hand; the worker answers (``robot/guide``)."""
-    key = service.topics.robot_guide()
-    raw = query_.payload.to_bytes() if query_.payload is not None else b""
-    msg = service.decode(raw, DemonstrationMsg, key)
-    if not isinstance(service.driver, PlaybackDriver):
-        text = f"guide: backend {service.config.backend!r} is a real arm: guide it by hand"
-        _reply(query_, key, False, _error("bad_request", text))
-    elif not isinstance(msg, DemonstrationMsg):
-        _reply(query_, key, False, _error("bad_request", service.core.error or "bad request"))
-    elif msg.gripper is not None and bool(np.any(msg.gripper < 0.0)):
-        _reply(query_, key, False, _error("bad_request", "guide: gripper openings are ≥ 0 m"))
-    else:
-        with service.lock:
-            job = service.core.guide_job(msg.name, ToolTrajectory.of(msg), query_)
-        service.enqueue(job)
+def guide_job(core: RobotCore, msg: DemonstrationMsg, guides: str | None, query: object) -> Job:
+    """A job moving the simulated arm along ``msg`` (``robot/guide``), answered by the worker
+    through ``query``. ``guides`` is None for a backend with a simulated hand, else why not."""
+    if guides is not None:
+        raise Refused("bad_request", guides)
+    if msg.gripper is not None and bool(np.any(msg.gripper < 0.0)):
+        raise Refused("bad_request", "guide: gripper openings are ≥ 0 m")
+    return core.guide_job(msg.name, ToolTrajectory.of(msg), query)

@@ -7,14 +7,18 @@ Threads and why:
 - the **worker** hands trajectories to the driver: ``execute`` solves IK (tens to hundreds of
   milliseconds), which must not block a Zenoh callback nor the state loop. Only the newest job
   is run (latest wins), and jobs queued before a stop are dropped;
-- the callbacks decode, ask the core (under the lock) and queue jobs; a stop command stops the
-  driver at once, from the callback.
+- the callbacks decode (off the lock), ask the core (under the lock) and queue jobs; a stop
+  command stops the driver at once, from the callback. The teaching and guiding requests are
+  pure functions of the core (queries.py), called the same way.
+
+Containment: every queryable answers (a status that cannot be built is an error reply naming
+why), a status that cannot be built never stops the state loop (robot/state keeps its rate),
+and a bad sample is a throttled warning, never a dead callback.
 """
 
 from __future__ import annotations
 
 import contextlib
-import functools
 import logging
 import queue
 import threading
@@ -22,12 +26,14 @@ import time
 
 import zenoh
 
-from shared.contract.codec import DecodeError, Message, decode, encode
+from shared.contract.codec import DecodeError, M, decode, encode
 from shared.contract.messages import (
     AdaptedTrajectory,
+    DemonstrationMsg,
     RobotCommand,
     RobotState,
 )
+from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.contract.session import ServiceError, request
 from shared.contract.topics import Topics
 from shared.robot import (
@@ -38,14 +44,16 @@ from shared.robot import (
     RobotDriver,
 )
 from shared.robot.playback import PlaybackDriver
+from shared.service.callbacks import contained
+from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
+from shared.service.text import one_line
+from shared.service.throttle import Throttle
 
+from . import queries
 from .config import RobotConfig
 from .core import Job, RobotCore, Tick
 from .guide import guided
-from .queries import on_guide, on_teach_start, on_teach_stop
 from .recording import RobotRecording
-from .replies import error_payload as _error
-from .replies import reply as _reply
 
 log = logging.getLogger("services.robot")
 
@@ -71,7 +79,7 @@ class RobotService:
         self.jobs: queue.Queue[Job | None] = queue.Queue(64)
         self._state: DriverState | None = None
         self._stop = threading.Event()
-        self._warned: dict[str, float] = {}
+        self._throttle = Throttle(log)
         self._state_pub = session.declare_publisher(self.topics.robot_state())
         self._status_pub = session.declare_publisher(self.topics.robot_status())
         self._loop = threading.Thread(target=self._state_loop, name="robot-state")
@@ -80,15 +88,17 @@ class RobotService:
 
     def start(self) -> None:
         """Declare subscribers and queryables, start the state loop and the worker."""
-        t, s = self.topics, self.session
-        s.declare_subscriber(t.robot_command(), self._on_command)
-        s.declare_subscriber(t.adapted_trajectory(), self._on_trajectory)
+        t, s, throttle = self.topics, self.session, self._throttle
+        s.declare_subscriber(t.robot_command(), contained("command", self._on_command, throttle))
+        s.declare_subscriber(
+            t.adapted_trajectory(), contained("trajectory", self._on_trajectory, throttle)
+        )
         if self.config.follow:  # the engine's heartbeat feeds the follow watchdog
             s.declare_subscriber(t.engine_status(), self._on_engine_status)
-        s.declare_queryable(t.robot_status(), self._on_status_query)
-        s.declare_queryable(t.robot_teach("start"), functools.partial(on_teach_start, self))
-        s.declare_queryable(t.robot_teach("stop"), functools.partial(on_teach_stop, self))
-        s.declare_queryable(t.robot_guide(), functools.partial(on_guide, self))
+        declare_queryable(s, t.robot_status(), lambda _payload: encode(self.status()))
+        declare_queryable(s, t.robot_teach("start"), self._teach_start)
+        declare_queryable(s, t.robot_teach("stop"), self._teach_stop)
+        s.declare_queryable(t.robot_guide(), self._on_guide)  # the worker answers
         self._state = self.driver.state()
         if self.recording is not None:
             self.recording.start()
@@ -109,18 +119,21 @@ class RobotService:
 
     # -- callbacks (Zenoh threads: return quickly) ---------------------------------------
 
-    def decode(self, payload: bytes, cls: type[Message], what: str) -> Message | None:
-        """The message in ``payload``, or None (refused as ``decode``, logged)."""
+    def decode(self, payload: bytes, cls: type[M], what: str) -> M:
+        """The message in ``payload`` (decoded off the lock); a payload that is not one is
+        counted as ``decode``, logged, and raised as the refusal (``bad_request``)."""
         try:
             return decode(payload, cls)
         except DecodeError as exc:
-            self._refuse("decode", f"{what}: {exc}")
-            return None
+            text = f"{what}: {exc}"
+            self._refuse("decode", text)
+            raise Refused("bad_request", text) from None
 
     def _on_command(self, sample: zenoh.Sample) -> None:
-        cmd = self.decode(sample.payload.to_bytes(), RobotCommand, "robot/command")
-        if not isinstance(cmd, RobotCommand):
-            return
+        try:
+            cmd = self.decode(sample.payload.to_bytes(), RobotCommand, "robot/command")
+        except Refused:
+            return  # counted and logged
         with self.lock:
             job = self.core.on_command(cmd, time.monotonic())
         if cmd.action == "stop":
@@ -131,30 +144,59 @@ class RobotService:
             self.enqueue(job)
 
     def _on_trajectory(self, sample: zenoh.Sample) -> None:
-        msg = self.decode(sample.payload.to_bytes(), AdaptedTrajectory, "engine/trajectory")
-        if isinstance(msg, AdaptedTrajectory):
-            with self.lock:
-                refused = sum(self.core.errors.values())
-                job = self.core.on_trajectory(msg, time.monotonic())
-                refused = sum(self.core.errors.values()) > refused
-            if refused:  # a trajectory not of the running motion's lineage, say (guard.py)
-                self._warn("trajectory", self.core.error or "")
-            if job is not None:
-                self.enqueue(job)
+        try:
+            msg = self.decode(sample.payload.to_bytes(), AdaptedTrajectory, "engine/trajectory")
+        except Refused:
+            return  # counted and logged
+        with self.lock:
+            before = sum(self.core.errors.values())
+            job = self.core.on_trajectory(msg, time.monotonic())
+            refused = sum(self.core.errors.values()) > before
+            refusal = self.core.error  # read with the refusal, before another can replace it
+        if refused:  # a trajectory not of the running motion's lineage, say (guard.py)
+            self._throttle.warn("trajectory", refusal or "trajectory refused")
+        if job is not None:
+            self.enqueue(job)
 
     def _on_engine_status(self, _sample: zenoh.Sample) -> None:
         with self.lock:
             self.core.engine_alive(time.monotonic())
 
-    def _on_status_query(self, query_: zenoh.Query) -> None:
-        _reply(query_, self.topics.robot_status(), True, encode(self.status()))
+    def _teach_start(self, payload: bytes) -> bytes:
+        msg = self.decode(payload, TeachStart, self.topics.robot_teach("start"))
+        with self.lock:
+            queries.teach_start(self.core, msg)
+        return encode(self.status())
+
+    def _teach_stop(self, _payload: bytes) -> bytes:
+        with self.lock:
+            recorded = queries.teach_stop(self.core)
+        return encode(queries.demonstration(recorded))
+
+    def _on_guide(self, query_: zenoh.Query) -> None:
+        key = self.topics.robot_guide()
+        guides = None
+        if not isinstance(self.driver, PlaybackDriver):
+            guides = f"guide: backend {self.config.backend!r} is a real arm: guide it by hand"
+        try:
+            msg = self.decode(payload_of(query_), DemonstrationMsg, key)
+            with self.lock:
+                job = queries.guide_job(self.core, msg, guides, query_)
+        except Refused as exc:
+            reply(query_, key, False, error_payload(exc.code, exc.message))
+            return
+        except Exception as exc:  # a bug: answer, never leave the querier waiting
+            log.exception("guide failed")
+            reply(query_, key, False, error_payload("internal", f"{key}: {exc}"))
+            return
+        self.enqueue(job)
 
     def enqueue(self, job: Job) -> None:
         """Hand ``job`` to the worker (a full queue answers its query ``busy``)."""
         try:
             self.jobs.put_nowait(job)
         except queue.Full:
-            self._finish(job, False, _error("busy", "robot: too many requests, retry later"))
+            self._finish(job, False, error_payload("busy", "robot: too many requests, retry later"))
 
     # -- the worker ----------------------------------------------------------------------
 
@@ -173,26 +215,27 @@ class RobotService:
                     break
                 if newer is None:
                     return
-                self._finish(job, False, _error("busy", "superseded by a newer request"))
+                self._finish(job, False, error_payload("busy", "superseded by a newer request"))
                 job = newer
             try:
                 self._run(job)
             except Exception as exc:  # a bug: say so, keep serving
                 log.exception("robot worker failed")
-                self._finish(job, False, _error("internal", f"{type(exc).__name__}: {exc}"))
+                self._finish(job, False, error_payload("internal", f"{type(exc).__name__}: {exc}"))
 
     def _run(self, job: Job) -> None:
         with self.lock:
             current = self.core.current(job)
         if not current:
-            self._finish(job, False, _error("busy", "stopped before it started"))
+            self._finish(job, False, error_payload("busy", "stopped before it started"))
             return
         if job.trajectory is None:  # the command named a trajectory published before we ran
             found = self._fetch_trajectory()
             with self.lock:
                 resolved = self.core.resolve(job, found)
+                refusal = self.core.error  # read with the refusal, before another can replace it
             if resolved is None:
-                self._warn("unknown_trajectory", self.core.error or "")
+                self._throttle.warn("unknown_trajectory", refusal or "unknown trajectory")
                 return
             job = resolved
         assert job.trajectory is not None
@@ -210,11 +253,11 @@ class RobotService:
             report = self.driver.execute(trajectory)
         except (InfeasibleTrajectory, InvalidTrajectory) as exc:
             self._refuse("infeasible", f"{what}: not executed: {exc}")
-            self._finish(job, False, _error("bad_request", f"{what}: not executed: {exc}"))
+            self._finish(job, False, error_payload("bad_request", f"{what}: not executed: {exc}"))
             return
         except DriverError as exc:  # a stop landed while IK was solving: the stop wins
             self._refuse("superseded", f"{what}: {exc}")
-            self._finish(job, False, _error("busy", f"{what}: {exc}"))
+            self._finish(job, False, error_payload("busy", f"{what}: {exc}"))
             return
         retimed = report.retiming
         duration = trajectory.duration if retimed is None else retimed.duration
@@ -238,7 +281,7 @@ class RobotService:
 
     def _finish(self, job: Job, ok: bool, payload: bytes) -> None:
         if job.reply is not None:
-            _reply(job.reply, self.topics.robot_guide(), ok, payload)
+            reply(job.reply, self.topics.robot_guide(), ok, payload)
 
     # -- the state loop ------------------------------------------------------------------
 
@@ -259,10 +302,11 @@ class RobotService:
             now = time.monotonic()
             with self.lock:
                 tick = self.core.tick(state, now)
+                refusal = self.core.error
             if tick is Tick.TRIP:
                 self.driver.stop()
                 state = self.driver.state()
-                self._warn("watchdog", self.core.error or "watchdog")
+                self._throttle.warn("watchdog", refusal or "watchdog")
             elif tick is Tick.FEED:
                 self.driver.feed()
             with self.lock:
@@ -276,7 +320,7 @@ class RobotService:
             if self.recording is not None:  # hands the state over; logged at ≤ 30 Hz elsewhere
                 self.recording.offer(state, msg.source_time)
             if revision != published or now - last_status >= self.config.status_period_s:
-                self._status_pub.put(encode(self.status()))
+                self._publish_status()
                 published, last_status = revision, now
             next_tick += period
             if next_tick < time.monotonic() - period:
@@ -285,19 +329,22 @@ class RobotService:
 
     # -- helpers -------------------------------------------------------------------------
 
-    def status(self) -> Message:
+    def status(self) -> RobotStatus:
         """The status now, from the last measurement."""
         with self.lock:
             return self.core.status(self._state, time.time())
 
+    def _publish_status(self) -> None:
+        """Publish the status; one that cannot be built is a throttled warning (the queryable
+        answers why), and the state loop goes on at its rate."""
+        try:
+            status = self.status()
+        except Exception as exc:
+            self._throttle.warn("status", one_line(f"cannot build the status: {exc}"))
+            return
+        self._status_pub.put(encode(status))
+
     def _refuse(self, kind: str, message: str) -> None:
         with self.lock:
             self.core.refuse(kind, message)
-        self._warn(kind, message)
-
-    def _warn(self, kind: str, message: str, period_s: float = 5.0) -> None:
-        # At most one line per kind and period: a stream at 100 Hz must not drown the log.
-        now = time.monotonic()
-        if now - self._warned.get(kind, -float("inf")) >= period_s:
-            self._warned[kind] = now
-            log.warning("%s", message)
+        self._throttle.warn(kind, one_line(message))
