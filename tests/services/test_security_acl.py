@@ -9,6 +9,7 @@ link delivers in order), never by waiting a fixed time.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -227,3 +228,53 @@ def test_only_the_operator_writes_and_deletes_in_the_store_and_the_engine_reads(
         catalog = request(operator, TOPICS.demostore("list"), None, DemoCatalog)
         assert [(d.name, d.latest_version) for d in catalog.demos] == [("pour", 1)]
     assert "refused" not in store.log_text()
+
+
+def test_oversized_messages_are_dropped_at_the_hub(
+    secure_hub: Service, ids: dict[str, Identity], tls_endpoint: str
+) -> None:
+    scenes, flushed = Inbox(), Inbox()
+    with (
+        session_as(ids["engine"], tls_endpoint) as engine,
+        engine.declare_subscriber(TOPICS.scene_update(), scenes),
+        engine.declare_subscriber(TOPICS.robot_command(), flushed),
+    ):
+        with session_as(ids["operator"], tls_endpoint) as operator:
+            _publish_when_heard(operator, TOPICS.scene_update(), b"x" * (1024 * 1024 + 1))
+            _publish_when_heard(operator, TOPICS.robot_command(), b"flush")
+            flushed.wait_for(b"flush")
+        with session_as(ids["perception"], tls_endpoint) as camera:
+            _publish_when_heard(camera, TOPICS.scene_update(), b"y" * 1024)
+        scenes.wait_for(b"y" * 1024)
+        assert [len(p) for p in scenes.payloads] == [1024]
+
+
+def test_store_writes_are_rate_limited_per_client(
+    secure_hub: Service, ids: dict[str, Identity], tls_endpoint: str
+) -> None:
+    def answer(q: zenoh.Query) -> None:
+        with q:
+            q.reply(TOPICS.demostore("put"), b"ok")
+
+    with (
+        session_as(ids["demostore"], tls_endpoint) as store,
+        store.declare_queryable(TOPICS.demostore("put"), answer),
+        session_as(ids["operator"], tls_endpoint) as operator,
+    ):
+        wait_until(
+            lambda: bool(query(operator, TOPICS.demostore("put"), b"", 1.0)),
+            START_TIMEOUT_S,
+            "the store's queryable",
+            poll_s=0.1,
+        )
+        start = time.monotonic()
+        answered = attempts = 0
+        while time.monotonic() - start < 0.5:  # [s] of back-to-back writes, as fast as it can
+            attempts += 1
+            try:
+                query(operator, TOPICS.demostore("put"), b"", 1.0)
+                answered += 1
+            except ServiceUnavailable:
+                pass  # dropped by the hub's downsampling: no reply at all
+        elapsed = time.monotonic() - start
+    assert 2 <= answered <= 20.0 * elapsed + 2 < attempts, (answered, attempts, elapsed)
