@@ -123,8 +123,7 @@ class PerceptionCore:
         self.frames += 1
         # The pipeline stamps in the source's clock (seconds since the start for a video).
         offset = source_time - frame.stamp
-        detected = (r.reference_id for r in result.references if r.observation is not None)
-        self.lost.observe(detected, source_time)
+        self.lost.observe((r.reference_id for r in result.references if r.seen), source_time)
         lost = self.lost.lost(source_time)
         return FrameOutcome(
             self._poses(result, source_time, offset, lost),

@@ -7,7 +7,8 @@ their current poses.
 
 While a simulated camera runs (``make up``: perception with the synthetic source), ``set`` and
 ``move`` place the objects in the simulated world instead and wait until the engine's scene,
-now perceived, follows (:mod:`shared.cli.simulation`).
+now perceived, follows (:mod:`shared.cli.simulation`). ``show`` marks the objects the camera
+has lost (docs/perception.md, "Lost references") with how long ago it last saw them.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from shared.formats import FormatError, read_scene
 
 from . import hub, simulation
 from .console import UsageError, warn
+from .references import lost_label
 from .registry import Command
 
 # How often to ask the engine whether it applied the scene [s].
@@ -87,10 +89,13 @@ def _publish(session: zenoh.Session, topics: Topics, msg: SceneUpdate, timeout_s
         time.sleep(_POLL_S)
 
 
-def _show(current: SceneUpdate) -> None:
+def _show(current: SceneUpdate, now: float) -> None:
     print(f"scene {current.seq}:")
+    lost = {r.id: r for r in current.lost}
     rows = [(r, "") for r in current.references] + [(o, "  (obstacle)") for o in current.obstacles]
     for ref, role in rows:
+        if ref.id in lost:  # the camera does not see it: this is where it was last seen
+            role += f"  ({lost_label(lost[ref.id], now)}: last seen pose)"
         x, y, z = (float(v) for v in ref.pose[:3])
         rpy = Rotation.from_quat(ref.pose[3:]).as_euler("xyz", degrees=True)
         print(
@@ -151,12 +156,20 @@ def _simulated(
     else:
         moved = _move(args, simulation.world(session, topics, args.timeout))
         refs = tuple(r for r in moved.references if r.id == args.ref)
-    scene, off_m, off_rad = simulation.place(session, topics, refs, current, args.timeout)
-    print(
-        f"{', '.join(r.id for r in refs)} moved in the simulated world; the engine adapts to the "
-        f"perceived scene {scene.seq} ({off_m * 1000:.1f} mm, {np.degrees(off_rad):.2f} deg "
-        "from the request)"
-    )
+    placed = simulation.place(session, topics, refs, current, args.timeout)
+    seen = [r.id for r in refs if r.id not in placed.lost]
+    if seen:
+        print(
+            f"{', '.join(seen)} moved in the simulated world; the engine adapts to the perceived "
+            f"scene {placed.scene.seq} ({placed.off_m * 1000:.1f} mm, "
+            f"{np.degrees(placed.off_rad):.2f} deg from the request)"
+        )
+    if placed.lost:
+        warn(
+            f"{', '.join(placed.lost)} moved out of the camera's view: lost in scene "
+            f"{placed.scene.seq}, at the last seen pose; pbd robot execute refuses a motion "
+            "resting on it until the camera sees it again"
+        )
     return 0
 
 
@@ -167,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
     with hub.connected(args) as (session, topics):
         current = _current(session, topics, args.timeout)
         if args.action == "show":
-            _show(current)
+            _show(current, time.time())
             return 0
         if simulation.running(session, topics):
             return _simulated(args, session, topics, current)

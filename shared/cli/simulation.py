@@ -6,7 +6,9 @@ perceived one. So when the ``simworld`` liveliness token is alive, ``pbd scene m
 object in the simulated world (the ``sim/world/set`` queryable); the synthetic camera renders its
 marker there, perception measures it and publishes the scene, and the engine adapts. The command
 returns once the engine's scene holds the object within :data:`TOLERANCE_M` and
-:data:`TOLERANCE_RAD` of the requested pose (the camera adds ~0.1–1 mm of error).
+:data:`TOLERANCE_RAD` of the requested pose (the camera adds ~0.1–1 mm of error), or once
+perception reports it lost after the move (placed out of the camera's view: the engine then keeps
+it at its last seen pose, lost).
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
+from typing import NamedTuple
 
 import numpy as np
 import zenoh
@@ -29,6 +32,16 @@ TOLERANCE_M = 0.005
 TOLERANCE_RAD = math.radians(2.0)
 # How often to ask the engine for its scene [s].
 _POLL_S = 0.02
+
+
+class Placed(NamedTuple):
+    """The engine's scene after a move, the worst distance [m] and angle [rad] of a perceived
+    pose from its request, and the moved objects perception lost sight of instead."""
+
+    scene: SceneUpdate
+    off_m: float
+    off_rad: float
+    lost: tuple[str, ...]
 
 
 def running(session: zenoh.Session, topics: Topics, timeout_s: float = 1.0) -> bool:
@@ -57,13 +70,12 @@ def place(
     refs: Sequence[ReferenceEntry],
     engine: SceneUpdate,
     timeout_s: float,
-) -> tuple[SceneUpdate, float, float]:
+) -> Placed:
     """Place ``refs`` in the simulated world and wait until the engine's scene follows.
 
     ``engine`` is the engine's scene before the move: every placed object must be in it, as a
-    reference or as an obstacle (an object the demonstration does not know). Returns the
-    engine's new scene and the worst distance [m] and angle [rad] between a perceived and a
-    requested pose.
+    reference or as an obstacle (an object the demonstration does not know). An object that
+    perception reports lost in a scene observed after the move is not waited for.
     """
     known = [r.id for r in engine.objects]
     for ref in refs:
@@ -74,11 +86,13 @@ def place(
     deadline = time.monotonic() + timeout_s
     while True:
         now = request(session, topics.engine_scene(), None, SceneUpdate, timeout_s)
-        errors = [_error(now, ref) for ref in refs]
+        after = now.source_time >= update.source_time
+        lost = tuple(r.id for r in refs if after and r.id in {o.id for o in now.lost})
+        errors = [_error(now, ref) for ref in refs if ref.id not in lost]
         worst_m = max((e[0] for e in errors), default=0.0)
         worst_rad = max((e[1] for e in errors), default=0.0)
         if worst_m <= TOLERANCE_M and worst_rad <= TOLERANCE_RAD:
-            return now, worst_m, worst_rad
+            return Placed(now, worst_m, worst_rad, lost)
         if time.monotonic() > deadline:
             raise UsageError(
                 f"moved in the simulated world, but the engine's scene did not follow within "

@@ -1,13 +1,16 @@
-"""``pbd status``: which services are alive (liveliness tokens), and what the engine is doing."""
+"""``pbd status``: which services are alive (liveliness tokens), and what the engine is doing:
+its state, and the references its trajectory rests on, with any lost or stale one and its age."""
 
 from __future__ import annotations
 
 import argparse
+import time
 
 from shared.contract.messages import EngineStatus
 from shared.contract.session import ServiceError, request
 
 from . import hub
+from .references import state_lines
 from .registry import Command
 from .watch import status_line
 
@@ -43,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"engine: {exc}")
             return 1
         print(status_line(status))
+        for line in state_lines(status.references, time.time()):
+            print(line)
     return 0
 
 

@@ -3,9 +3,10 @@
 A marker missed in a frame or two (motion blur, a hand passing over it) is not lost: a plan
 resting on it is still good. One unseen for longer than ``lost_after_s`` is, because the object
 may have been moved, taken away or knocked over meanwhile, and a plan adapted to its last pose
-would grasp at nothing. "Seen" here means *detected*: a marker whose jump waits for the filter's
-confirmation (``unconfirmed``) is in view, so it is not lost (the filter, not this timer, decides
-when its pose follows).
+would grasp at nothing. "Seen" here means the filter *accepted* a measurement: a marker that
+reappears far from its last pose is ``unconfirmed`` for a few frames, and its pose meanwhile is
+still the old one; it stops being lost in the frame its new pose is accepted, so a scene never
+calls the old pose current.
 
 A reference never seen is lost ``lost_after_s`` after the first frame (``last_seen`` None): a
 camera that starts, or restarts, with an object out of view must not let the demonstrated pose

@@ -1,0 +1,97 @@
+"""Perception's core reports a reference lost after ``lost_after_s`` unseen, in its poses and in
+a scene update, and found again only with its new pose; frames from the real simulated camera."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from services.perception.config import DEPLOY
+from services.perception.core import FrameOutcome, PerceptionCore
+from services.perception.simworld import SimWorld, SimWorldCamera, read_world
+from shared.contract.messages import ReferenceEntry, SceneUpdate
+from shared.perception import (
+    Frame,
+    PerceptionPipeline,
+    PipelineConfig,
+    parse_extrinsics,
+    read_calibration,
+    read_reference_map,
+)
+
+CONFIG = PipelineConfig(
+    read_calibration(DEPLOY / "camera.yml"),
+    read_reference_map(DEPLOY / "markers.yml"),
+    parse_extrinsics(str(DEPLOY / "extrinsics.yml")),
+)
+START = read_world(DEPLOY / "world.yml").poses
+PERIOD_S = 1.0 / 15.0  # [s] the service's default frame period
+OUT_OF_VIEW = np.array([1.5, 0.0, 0.045, 0.0, 0.0, 0.0, 1.0])  # [m] the brief's 1.5 m
+
+
+class Camera:
+    """The simulated world and its camera feeding one core, with stamps 1/15 s apart."""
+
+    def __init__(self, lost_after_s: float = 1.0) -> None:
+        self.world = SimWorld(CONFIG.references, START)
+        self.camera = SimWorldCamera(self.world, CONFIG.camera, CONFIG.pose_base_camera, 1.0)
+        self.camera.open()
+        self.core = PerceptionCore(PerceptionPipeline(CONFIG), lost_after_s=lost_after_s)
+        self.t = 1000.0
+
+    def step(self, frames: int) -> list[FrameOutcome]:
+        out = []
+        for _ in range(frames):
+            self.t += PERIOD_S
+            image = self.camera.read().image
+            out.append(self.core.handle_frame(Frame(image, self.t, 0, "sim"), self.t))
+        return out
+
+    def move(self, ref: str, pose: np.ndarray) -> None:
+        self.world.place(SceneUpdate((ReferenceEntry(ref, pose, 0.0),), 1.0, 0))
+
+
+def scenes(outcomes: list[FrameOutcome]) -> list[SceneUpdate]:
+    return [o.scene for o in outcomes if o.scene is not None]
+
+
+def test_a_cup_out_of_view_is_lost_after_the_lost_time_and_found_with_its_new_pose() -> None:
+    cam = Camera(lost_after_s=1.0)
+    assert [s.lost for s in scenes(cam.step(3))] == [()]
+    last_seen = cam.t
+    cam.move("cup", OUT_OF_VIEW)
+    quiet = cam.step(14)  # 0.93 s: not lost yet, nothing to publish
+    assert not scenes(quiet) and not any(o.notes for o in quiet)
+    out = cam.step(3)
+    (lost_at,) = [i for i, o in enumerate(out) if o.scene is not None]
+    scene = out[lost_at].scene
+    assert scene is not None and [(r.id, r.last_seen) for r in scene.lost] == [("cup", last_seen)]
+    (note,) = out[lost_at].notes
+    assert note in ("cup lost: not seen for 1.0 s", "cup lost: not seen for 1.1 s")
+    cup = next(r for r in scene.references if r.id == "cup")  # kept at its last pose
+    assert np.linalg.norm(cup.pose[:3] - START["cup"][:3]) < 1e-3
+    poses = out[-1].poses
+    assert poses is not None
+    assert {o.id: o.lost for o in poses.observations} == {"cup": True, "tray": False, "box": False}
+    assert not scenes(cam.step(10))  # lost stays lost: no update per frame
+
+    back = START["cup"].copy()
+    back[:2] += (0.08, 0.05)  # back in view, 9 cm from where it was last seen
+    cam.move("cup", back)
+    found = scenes(cam.step(6))
+    assert len(found) == 1 and found[0].lost == ()  # one update: found and moved at once
+    cup = next(r for r in found[0].references if r.id == "cup")
+    assert np.linalg.norm(cup.pose[:3] - back[:3]) < 1e-3
+
+
+def test_a_camera_that_stops_delivering_loses_every_reference_on_the_wall_clock() -> None:
+    cam = Camera(lost_after_s=0.5)
+    cam.step(3)
+    assert cam.core.tick(cam.t + 0.4).scene is None  # a short stall is no loss
+    outcome = cam.core.tick(cam.t + 0.6)
+    assert outcome.scene is not None and {r.id for r in outcome.scene.lost} == {
+        "cup",
+        "tray",
+        "box",
+    }
+    assert cam.core.tick(cam.t + 0.7).scene is None  # said once
+    assert len(outcome.notes) == 3 and all("not seen for 0.6 s" in n for n in outcome.notes)
