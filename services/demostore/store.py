@@ -25,6 +25,7 @@ from shared.contract.demostore_api import DemoInfo
 from shared.contract.fields import InvalidMessage
 from shared.contract.limits import MAX_INT
 from shared.contract.messages import DemonstrationMsg
+from shared.errors import PbdError
 
 log = logging.getLogger("services.demostore")
 
@@ -40,7 +41,7 @@ CREATE TABLE IF NOT EXISTS demo_versions (
 """
 
 
-class StoreError(Exception):
+class StoreError(PbdError):
     """Base of the store's errors."""
 
 

@@ -14,8 +14,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from shared.contract.session import RUST_LOG_DEFAULT
-from shared.engine.errors import EngineError
-from shared.formats import FormatError
+from shared.errors import PbdError
 
 from .console import UsageError, error
 from .registry import COMMANDS, Command, load_command
@@ -76,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
         return status
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
-    except (FormatError, UsageError, EngineError) as exc:
+    except (PbdError, UsageError) as exc:  # the project's errors: one line each
         error(str(exc))
         return 2
     except BrokenPipeError:

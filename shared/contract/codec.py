@@ -32,7 +32,7 @@ from typing import Any, ClassVar, Protocol, TypeVar
 import msgpack
 import numpy as np
 
-from .fields import InvalidMessage
+from .fields import ContractError, InvalidMessage
 from .limits import (
     MAX_ARRAY_ENTRIES,
     MAX_CONTAINERS,
@@ -52,7 +52,7 @@ _DTYPES = frozenset({"<f8", "<f4", "<i8", "<i4", "|u1", "|b1"})
 _MAX_DIMS = 4
 
 
-class DecodeError(ValueError):
+class DecodeError(ContractError):
     """A payload that is not a valid message of the expected type; the text names the field."""
 
 

@@ -15,6 +15,16 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from shared.conventions import (
+    POSE_LAYOUT,
+    QUAT_EXACT_TOLERANCE,
+    QUAT_NORM_TOLERANCE,
+    first_off_unit,
+    normalised,
+    quaternion_norms,
+)
+from shared.errors import PbdError
+
 from .limits import MAX_DEPTH, MAX_ID, MAX_INT, MAX_NAME
 from .limits import MAX_SAMPLES as MAX_SAMPLES  # re-exported: their home is limits
 from .limits import MAX_STRING as MAX_STRING
@@ -22,11 +32,8 @@ from .limits import MAX_STRING as MAX_STRING
 Array = NDArray[np.float64]
 T = TypeVar("T")
 
-#: How far from unit length a quaternion may be before it is refused [-] (the engine's tolerance).
-QUAT_TOLERANCE = 1e-3
-
-# Quaternion length error [-] above which a quaternion is rescaled to unit length.
-_RENORMALISE_ABOVE = 1e-12
+#: How far from unit length a quaternion may be before it is refused [-] (the project's rule).
+QUAT_TOLERANCE = QUAT_NORM_TOLERANCE
 
 # Unicode categories of the characters a name or id may hold: letters, marks, digits,
 # punctuation, symbols and the plain space. Refused are the control (Cc: NUL, newlines, escape),
@@ -38,7 +45,11 @@ _NAME_CATEGORIES = frozenset("LMNPS")
 _SEPARATORS = frozenset("/\\")
 
 
-class InvalidMessage(ValueError):
+class ContractError(PbdError, ValueError):
+    """Base class of the message contract's errors (a ``ValueError``, as they always were)."""
+
+
+class InvalidMessage(ContractError):
     """A message field holds a value the contract does not allow; the text names the field."""
 
 
@@ -160,25 +171,24 @@ def array(
 def poses(value: Any, path: str, rows: bool) -> Array:
     """Poses ``[x, y, z, qx, qy, qz, qw]``: shape (7,), or (n, 7) when ``rows``.
 
-    Quaternions within :data:`QUAT_TOLERANCE` of unit length are renormalised (senders round
-    digits); farther ones are refused, because they are a mistake (wrong order, Euler angles…).
+    The project's pose rule (:mod:`shared.conventions`): quaternions within
+    :data:`~shared.conventions.QUAT_NORM_TOLERANCE` of unit length are renormalised (senders
+    round digits); farther ones are refused, because they are a mistake (wrong order, Euler
+    angles…).
     """
     arr = array(value, path, (None, 7) if rows else (7,))
-    norm = np.linalg.norm(arr[..., 3:], axis=-1)
-    bad = np.abs(norm - 1.0) > QUAT_TOLERANCE
-    if np.any(bad):
-        first = int(np.flatnonzero(np.atleast_1d(bad))[0])
+    norms = quaternion_norms(arr)
+    first = first_off_unit(norms)
+    if first is not None:
         where = f" (row {first})" if rows else ""
         raise InvalidMessage(
-            f"{path}: quaternion length {np.atleast_1d(norm)[first]:.6g} is not 1{where}; "
-            "poses are [x, y, z, qx, qy, qz, qw]"
+            f"{path}: quaternion length {np.atleast_1d(norms)[first]:.6g} is not 1{where}; "
+            f"poses are {POSE_LAYOUT}"
         )
     # Only quaternions visibly off unit length are rescaled: rescaling a unit one changes its last
     # bit, and the values would then drift on every encode/decode hop.
-    off = np.abs(norm - 1.0) > _RENORMALISE_ABOVE
-    if np.any(off):
-        arr = arr.copy()  # writable again
-        arr[..., 3:] /= np.where(off, norm, 1.0)[..., None]
+    if np.any(np.abs(norms - 1.0) > QUAT_EXACT_TOLERANCE):
+        arr = normalised(arr, norms)
         arr.flags.writeable = False
     return arr
 

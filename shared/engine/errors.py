@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from shared.errors import PbdError
 
-class EngineError(ValueError):
+
+class EngineError(PbdError, ValueError):
     """Base class of every error the engine raises on bad input."""
 
 

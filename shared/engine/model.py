@@ -1,9 +1,9 @@
 """The engine's data model: demonstrations, references, scenes and adapted results.
 
 Units and frames: positions in metres, poses ``[x, y, z, qx, qy, qz, qw]`` in the robot base frame,
-times in seconds (see :mod:`shared.engine.pose` for the conventions). The model validates on
-construction, so an object of these classes is always safe to adapt; file formats and messages
-build them and report where a bad value came from.
+times in seconds (:mod:`shared.conventions`; :mod:`shared.engine.pose` for the maths). The model
+validates on construction, so an object of these classes is always safe to adapt; file formats
+and messages build them and report where a bad value came from.
 """
 
 from __future__ import annotations
@@ -15,42 +15,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from shared.conventions import QUAT_EXACT_TOLERANCE as QUAT_EXACT_TOLERANCE
+from shared.conventions import QUAT_NORM_TOLERANCE as QUAT_NORM_TOLERANCE
+from shared.conventions import check_pose as check_pose  # re-exported: its home is conventions
+
 from .errors import InvalidDemonstration, InvalidScene
 
 Array = NDArray[np.float64]
-
-#: How far from unit length a quaternion may be before it is rejected rather than normalised.
-QUAT_NORM_TOLERANCE = 1e-3
-#: Quaternions closer than this to unit length are kept bit for bit: dividing by a norm of
-#: 1 ± 1 ulp would move the last digit, so a file read and written again would change.
-QUAT_EXACT_TOLERANCE = 1e-12
-
-
-def check_pose(pose: Any, what: str, error: type[Exception] = InvalidDemonstration) -> Array:
-    """Return ``pose`` as a float array of shape (…, 7) with unit quaternions, or raise ``error``.
-
-    Quaternions within :data:`QUAT_NORM_TOLERANCE` of unit length are renormalised (files round
-    their digits), those within :data:`QUAT_EXACT_TOLERANCE` are kept as they are; anything
-    farther is a mistake and is refused.
-    """
-    arr = np.array(pose, dtype=np.float64)
-    if arr.shape[-1:] != (7,):
-        raise error(
-            f"{what}: a pose has 7 numbers [x, y, z, qx, qy, qz, qw], got shape {arr.shape}"
-        )
-    if not np.all(np.isfinite(arr)):
-        raise error(f"{what}: pose contains NaN or infinite numbers")
-    norm = np.linalg.norm(arr[..., 3:], axis=-1)
-    bad = np.abs(norm - 1.0) > QUAT_NORM_TOLERANCE
-    if np.any(bad):
-        first = int(np.flatnonzero(bad.ravel())[0])
-        raise error(
-            f"{what}: quaternion length {norm.ravel()[first]:.6g} is not 1 (at index {first}); "
-            "poses are [x, y, z, qx, qy, qz, qw]"
-        )
-    off = np.abs(norm - 1.0) > QUAT_EXACT_TOLERANCE
-    arr[..., 3:] /= np.where(off, norm, 1.0)[..., None]
-    return arr
 
 
 @dataclass(frozen=True)
@@ -98,7 +69,9 @@ class Demonstration:
 
     def __post_init__(self) -> None:
         times = np.array(self.times, dtype=np.float64).reshape(-1)
-        poses = check_pose(self.poses, f"demonstration {self.name!r}: samples")
+        poses = check_pose(
+            self.poses, f"demonstration {self.name!r}: samples", InvalidDemonstration
+        )
         if poses.ndim != 2:
             raise InvalidDemonstration(f"demonstration {self.name!r}: poses must be (n, 7)")
         n = poses.shape[0]

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from shared.engine.model import QUAT_NORM_TOLERANCE, Demonstration, Reference
+from shared.conventions import first_off_unit, quaternion_norms
+from shared.engine.model import Demonstration, Reference
 
 from .errors import FormatError, engine_errors
 from .json_io import load_json, read_text
@@ -101,10 +102,12 @@ def read_csv_demonstration(
                     f"{values[0]!r} s is before the previous row's {times[-1]!r} s "
                     "(t must not decrease)",
                 )
-            length = float(np.linalg.norm(np.array(values[4:], dtype=np.float64)))
-            if abs(length - 1.0) > QUAT_NORM_TOLERANCE:
+            length = quaternion_norms(np.array(values[1:], dtype=np.float64))
+            if first_off_unit(length) is not None:
                 raise FormatError(
-                    source, f"line {line}, qx..qw", f"quaternion length {length:.6g} is not 1"
+                    source,
+                    f"line {line}, qx..qw",
+                    f"quaternion length {float(length):.6g} is not 1",
                 )
             g = cells.get("gripper", "")
             gripper.append(_number(g, source, f"line {line}, gripper") if g.strip() else math.nan)

@@ -6,30 +6,16 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 from shared.engine.errors import EngineError
+from shared.errors import InputError
 
 
-class FormatError(ValueError):
+class FormatError(InputError, ValueError):
     """A file that cannot be read (or written): ``<file>: <field>: <what>``.
 
-    Attributes:
-        source: the file as the user named it (or ``<string>`` for text parsed directly).
-        field: the path of the offending value, e.g. ``samples[3].pose``, ``line 7, qx`` for CSV,
-            ``file`` for the file itself, ``document`` for the whole document; None when the
-            message comes from the engine and names its subject itself.
-        what: what is wrong, and where useful what would be valid.
+    ``source`` is the file as the user named it (or ``<string>`` for text parsed directly),
+    ``field`` the path of the offending value (:class:`~shared.errors.InputError`), None when
+    the message comes from the engine and names its subject itself.
     """
-
-    def __init__(self, source: str, field: str | None, what: str) -> None:
-        self.source = source
-        self.field = field
-        # Messages end up as a single stderr line; values quoted into them may hold newlines.
-        self.what = " ".join(what.split())
-        super().__init__(str(self))
-
-    def __str__(self) -> str:
-        if self.field is None:
-            return f"{self.source}: {self.what}"
-        return f"{self.source}: {self.field}: {self.what}"
 
 
 @contextmanager

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from shared.engine.model import QUAT_NORM_TOLERANCE
+from shared.conventions import POSE_LAYOUT, first_off_unit, quaternion_norms
 
 from .errors import FormatError
 from .json_io import child_path
@@ -131,18 +131,16 @@ class Node:
     def pose(self) -> list[float]:
         """The value as a pose ``[x, y, z, qx, qy, qz, qw]`` [m] with a (nearly) unit quaternion.
 
-        The tolerance is the engine's; the engine renormalises what passes.
+        The rule is the project's (:mod:`shared.conventions`); the engine renormalises what passes.
         """
         elements = self.items()
         if len(elements) != 7:
-            raise self.fail(
-                f"must be 7 numbers [x, y, z, qx, qy, qz, qw], got {describe(self.value)}"
-            )
+            raise self.fail(f"must be 7 numbers {POSE_LAYOUT}, got {describe(self.value)}")
         numbers = [e.number() for e in elements]
-        # The same computation as the engine's check, so that both agree at the border.
-        length = float(np.linalg.norm(np.array(numbers[3:], dtype=np.float64)))
-        if abs(length - 1.0) > QUAT_NORM_TOLERANCE:
-            raise self.fail(f"quaternion length {length:.6g} is not 1")
+        # The conventions' own computation, so that files, messages and the engine agree.
+        norm = quaternion_norms(np.array(numbers, dtype=np.float64))
+        if first_off_unit(norm) is not None:
+            raise self.fail(f"quaternion length {float(norm):.6g} is not 1")
         return numbers
 
 

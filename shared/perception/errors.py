@@ -1,17 +1,17 @@
 """The error types of the perception package.
 
 Every problem with an input the user named (a calibration file, a marker map, an image, a video,
-a camera device) is a :class:`PerceptionError`. It is a :class:`shared.formats.FormatError`, so
-``pbd`` reports it as one line ``pbd: error: <source>: <field>: <what>`` with exit status 2, and a
-service can catch the one type.
+a camera device) is a :class:`PerceptionError`: an :class:`shared.errors.InputError` (not a file
+format's error: it is perception's own), so ``pbd`` reports it as one line ``pbd: error:
+<source>: <field>: <what>`` with exit status 2, and a service can catch the one type.
 """
 
 from __future__ import annotations
 
-from shared.formats import FormatError
+from shared.errors import InputError
 
 
-class PerceptionError(FormatError):
+class PerceptionError(InputError, ValueError):
     """An input of the perception pipeline that cannot be used: ``<source>: <field>: <what>``.
 
     ``source`` is the file or device as the user named it (``camera 0`` for a device), ``field``

@@ -17,8 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from shared.engine.errors import EngineError
-from shared.engine.model import check_pose
+from shared.conventions import PoseError, check_pose
 
 from .errors import PerceptionError
 from .frames import Array
@@ -39,8 +38,8 @@ def pose_value(value: Any, source: str, field: str | None) -> Array:
             source, field, f"a pose is 7 numbers [x, y, z, qx, qy, qz, qw], got {len(value)}"
         )
     try:
-        return check_pose(value, "pose", EngineError)
-    except EngineError as exc:
+        return check_pose(value, "pose")
+    except PoseError as exc:
         raise PerceptionError(source, field, str(exc).removeprefix("pose: ")) from exc
 
 

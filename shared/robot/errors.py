@@ -1,6 +1,7 @@
 """The robot library's exceptions: every message says what is wrong and how to fix it.
 
-This module imports nothing of the project, so that every other module can raise these. The
+This module imports only the project's base error (:mod:`shared.errors`, which imports
+nothing), so that every other module can raise these. The
 one error that carries a result, :class:`~shared.robot.feasibility.InfeasibleTrajectory`, lives
 beside the report it carries.
 """
@@ -9,8 +10,10 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from shared.errors import PbdError
 
-class RobotError(Exception):
+
+class RobotError(PbdError):
     """Base class of every error raised by :mod:`shared.robot`."""
 
 

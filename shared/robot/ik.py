@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from shared.engine.model import check_pose
+from shared.conventions import check_pose
 
 from .arm import ArmModel
 from .errors import InvalidTrajectory

@@ -14,7 +14,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from shared.engine.model import check_pose
+from shared.conventions import check_pose
 
 from .errors import InvalidTrajectory
 

@@ -1,0 +1,108 @@
+"""One pose rule and one error hierarchy: every package agrees at the border, every error is a
+PbdError, and no package's error derives from another package's."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from services.demostore.store import StoreError
+from shared import conventions
+from shared.contract import DecodeError, InvalidMessage
+from shared.contract.fields import poses
+from shared.conventions import QUAT_NORM_TOLERANCE, PoseError, check_pose
+from shared.engine.errors import EngineError, InvalidScene
+from shared.engine.model import Reference
+from shared.errors import PbdError
+from shared.formats import FormatError
+from shared.formats.values import Node
+from shared.perception.errors import PerceptionError
+from shared.perception.extrinsics import pose_value
+from shared.robot.errors import InvalidTrajectory, RobotError
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def with_length(length: float) -> list[float]:
+    """A pose whose quaternion has ``length``."""
+    return [0.1, 0.2, 0.3, 0.0, 0.0, 0.0, length]
+
+
+def accepts(check: Any, pose: list[float]) -> bool:
+    try:
+        check(pose)
+    except PbdError:
+        return False
+    return True
+
+
+#: The four places that read a pose, each through the conventions.
+READERS = {
+    "engine model": lambda p: Reference("cup", np.array(p), 0.05),
+    "message field": lambda p: poses(np.array(p), "pose", rows=False),
+    "file format": lambda p: Node(p, "scene.json", "pose").pose(),
+    "extrinsics": lambda p: pose_value(p, "extrinsics.yml", "pose"),
+}
+
+
+@pytest.mark.parametrize("name", READERS)
+def test_every_reader_agrees_at_the_tolerance(name: str) -> None:
+    read = READERS[name]
+    assert accepts(read, with_length(1.0 + 0.9 * QUAT_NORM_TOLERANCE))
+    assert accepts(read, with_length(1.0 - 0.9 * QUAT_NORM_TOLERANCE))
+    assert not accepts(read, with_length(1.0 + 1.1 * QUAT_NORM_TOLERANCE))
+    assert not accepts(read, with_length(0.5))
+
+
+def test_renormalisation_keeps_unit_quaternions_bit_for_bit() -> None:
+    exact = np.array([[0.0, 0.0, 0.0, 0.0, 0.0, 0.6, 0.8]])
+    assert np.array_equal(check_pose(exact, "x"), exact)
+    rounded = check_pose(np.array(with_length(1.0005)), "x")
+    assert np.linalg.norm(rounded[3:]) == pytest.approx(1.0, abs=1e-15)
+
+
+def test_the_error_type_is_the_callers_and_the_message_is_unchanged() -> None:
+    with pytest.raises(PoseError, match=r"^IK target: quaternion length 2 is not 1 \(at index 0\)"):
+        check_pose(with_length(2.0), "IK target")
+    with pytest.raises(InvalidScene, match="reference 'cup': quaternion length 2 is not 1"):
+        Reference("cup", np.array(with_length(2.0)), 0.05)
+
+
+def test_extrinsics_raise_perception_errors_not_engine_errors() -> None:
+    with pytest.raises(PerceptionError) as info:
+        pose_value(with_length(2.0), "extrinsics.yml", "pose")
+    assert str(info.value).startswith("extrinsics.yml: pose: quaternion length 2 is not 1")
+    assert not isinstance(info.value, EngineError | FormatError)
+    assert isinstance(info.value.__cause__, PoseError)
+
+
+@pytest.mark.parametrize(
+    "error",
+    [EngineError, FormatError, PerceptionError, InvalidMessage, DecodeError, RobotError, StoreError,
+     PoseError, InvalidTrajectory],
+)  # fmt: skip
+def test_every_package_roots_its_errors_in_pbd_error(error: type[Exception]) -> None:
+    assert issubclass(error, PbdError)
+
+
+def test_no_package_error_derives_from_another_packages() -> None:
+    roots = [EngineError, FormatError, PerceptionError, InvalidMessage, RobotError, StoreError]
+    for error in roots:
+        others = [r for r in roots if r is not error and r is not InvalidMessage]
+        assert not any(issubclass(error, other) for other in others), error
+    assert not issubclass(PerceptionError, FormatError)
+
+
+def test_the_conventions_import_only_numpy_and_the_base_error() -> None:
+    tree = ast.parse(Path(conventions.__file__).read_text(encoding="utf-8"))
+    imported = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            imported |= {alias.name.split(".")[0] for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            imported.add(node.module)
+    assert imported <= {"__future__", "typing", "numpy", "numpy.typing", "shared.errors"}
