@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import defaults, engine, latency, recording, versus
+from bench import defaults, engine, latency, recording, security, versus
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -55,6 +55,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",
         lambda a: defaults.obstacle_rows(),
+    ),
+    "security": (
+        "round trip through the hub: plain TCP, mutual TLS, access control, size/rate limits",
+        lambda a: security.run(),
     ),
 }
 
