@@ -33,6 +33,7 @@ to the equilibrium with Newton's method after each scene change (linear law only
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 from collections import Counter
@@ -55,12 +56,16 @@ from shared.contract.messages import (
     SceneUpdate,
 )
 from shared.engine.equilibrium import solve_equilibrium
-from shared.engine.errors import EngineError, InvalidParameters
+from shared.engine.errors import EngineError, InvalidDemonstration, InvalidParameters
 from shared.engine.params import EngineParams
 from shared.engine.pose import quat_angle
 from shared.engine.simulation import ParticleSimulation
 
+from .divergence import Checkpoint, checkpoint, finite, restore
 from .references import Span, linked_spans, reference_states
+from .workspace import Workspace
+
+log = logging.getLogger("services.engine")
 
 Mode = Literal["simulate", "solve"]
 MODES: tuple[Mode, ...] = ("simulate", "solve")
@@ -96,6 +101,7 @@ class _Loaded:
     loaded_at: float = field(default_factory=time.time)
     spans: dict[str, Span] = field(default_factory=dict)  # the references it rests on
     refused: SceneUpdate | None = None  # the newest scene refused since ``scene`` (stale)
+    checkpoint: Checkpoint | None = None  # before ``scene``: where a divergence goes back to
 
     @property
     def reference_ids(self) -> frozenset[str]:
@@ -106,8 +112,14 @@ class _Loaded:
 class EngineCore:
     """One demonstration adapted online to the newest scene; not thread-safe (lock around it)."""
 
-    def __init__(self, params: EngineParams | None = None, mode: Mode = "simulate") -> None:
+    def __init__(
+        self,
+        params: EngineParams | None = None,
+        mode: Mode = "simulate",
+        workspace: Workspace | None = None,
+    ) -> None:
         self.params = params or EngineParams()
+        self.workspace = workspace or Workspace()  # every pose adapted to lies in it
         if mode not in MODES:
             raise InvalidParameters(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
         if mode == "solve" and self.params.law != "linear":
@@ -139,6 +151,11 @@ class EngineCore:
         Raises :class:`~shared.engine.errors.EngineError` (e.g. fewer than 2 samples); the
         previous demonstration then stays loaded.
         """
+        ws = self.workspace
+        outside = ws.path_violation(f"demonstration {demo.name!r}", demo.poses)
+        outside = outside or ws.objects_violation(demo.references, "reference")
+        if outside is not None:
+            raise InvalidDemonstration(outside)
         sim = ParticleSimulation(demonstration_from_msg(demo), self.params)
         self._loaded = _Loaded(demo, sim, spans=linked_spans(sim))
         self.revision += 1
@@ -169,6 +186,9 @@ class EngineCore:
                 f"scene {msg.seq}: {', '.join(map(repr, sorted(both)))} both a reference and an "
                 "obstacle",
             )
+        outside = self.workspace.scene_violation(msg)
+        if outside is not None:
+            return self._refuse("workspace", f"scene {msg.seq}: {outside}")
         msg, strangers = _unknown_as_obstacles(msg, loaded.reference_ids)
         note = (
             f"scene {msg.seq}: {', '.join(map(repr, strangers))} not in the demonstration "
@@ -236,8 +256,9 @@ class EngineCore:
     def _apply(self, lo: _Loaded, msg: SceneUpdate, start: Array | None) -> None:
         """Adapt to ``msg`` from ``start`` from now on; raises EngineError (nothing changed)."""
         scene = msg if start is msg.robot_start else replace(msg, robot_start=start)
+        before = checkpoint(lo.sim, lo.scene, lo.start)
         lo.sim.set_scene(scene_from_msg(scene))
-        lo.scene, lo.start = msg, start
+        lo.scene, lo.start, lo.checkpoint = msg, start, before
         lo.solve_pending = self.mode == "solve"
         lo.exhausted = False
         self.revision += 1
@@ -276,6 +297,9 @@ class EngineCore:
         if lo.solve_pending:
             lo.solve_pending = False
             solve_equilibrium(lo.sim)  # not converged: the simulation below continues from it
+            if not finite(lo.sim):
+                self._diverged(lo)
+                return 0
         deadline = time.perf_counter() + budget_s
         steps = 0
         # converged is evaluated once per step: it recomputes the kinetic energy each time.
@@ -283,6 +307,9 @@ class EngineCore:
         while not converged:
             lo.sim.step()
             steps += 1
+            if not finite(lo.sim):
+                self._diverged(lo)
+                break
             converged = lo.sim.converged
             lo.exhausted = not converged and lo.sim.steps_since_change >= self.params.max_steps
             if on_step is not None:
@@ -291,6 +318,20 @@ class EngineCore:
                 break
         self.revision += 1
         return steps
+
+    def _diverged(self, lo: _Loaded) -> None:
+        """The scene drove the state non-finite: back to the previous scene and state."""
+        bad, cp = lo.scene, lo.checkpoint
+        assert bad is not None and cp is not None  # set together by _apply
+        restore(lo.sim, cp)
+        lo.scene, lo.start, lo.checkpoint, lo.refused = cp.scene, cp.start, None, bad
+        lo.solve_pending = lo.exhausted = False
+        self.count("non_finite")
+        log.warning(
+            "scene %d refused: it drove the simulation to NaN or infinity; the previous scene "
+            "and state are kept",
+            bad.seq,
+        )
 
     # -- outputs -----------------------------------------------------------------------------
 
