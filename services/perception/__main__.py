@@ -8,14 +8,11 @@ source opened before connecting, so a bad file or a missing camera is one line a
 from __future__ import annotations
 
 import argparse
-import logging
 import math
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
-import zenoh
-
-from shared.contract.session import init_rust_logging
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.perception.camera import read_calibration
 from shared.perception.errors import PerceptionError
@@ -24,11 +21,13 @@ from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
 from shared.perception.sources import FrameSource
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.service.lifecycle import add_client_arguments, configure_logging, stop_on_signals
+from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.runtime import serve
 
 from .config import PerceptionConfig, lost_after_error
 from .core import PerceptionCore
-from .service import log, run
+from .service import log
+from .service import run as serve_inputs
 from .simworld import SimWorld, SimWorldCamera, UnknownObject, read_world
 from .sources import SourceSpec, file_source, parse_source
 
@@ -141,7 +140,10 @@ def prepare(config: PerceptionConfig) -> Inputs:
         period_s = 1.0 / config.rate_hz if config.rate_hz > 0 else 1.0 / 30.0
         return Inputs(core, file_source(spec, period_s), spec, None)
     start = read_world(config.world)
-    world = SimWorld(pipeline_config.references, start.poses)
+    try:
+        world = SimWorld(pipeline_config.references, start.poses)
+    except UnknownObject as exc:
+        raise UnknownObject(f"{config.world}: {exc}") from None
     source = SimWorldCamera(
         world,
         pipeline_config.camera,
@@ -153,30 +155,20 @@ def prepare(config: PerceptionConfig) -> Inputs:
     return Inputs(core, source, spec, world)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the service until SIGINT or SIGTERM; returns the exit status."""
-    config = parse_args(argv)
-    init_rust_logging()
-    stop = stop_on_signals(log)
-    log.info("starting perception: %s", config)
+def run(config: PerceptionConfig, stop: threading.Event) -> None:
+    """Read the inputs and open the source (a bad file or a missing camera is refused before
+    connecting), then serve until ``stop`` is set."""
+    inputs = prepare(config)
+    inputs.source.open()
     try:
-        inputs = prepare(config)
-        inputs.source.open()
-    except UnknownObject as exc:
-        log.error("perception failed: %s: %s", config.world, exc)
-        return 2
-    except PerceptionError as exc:
-        log.error("perception failed: %s", exc)
-        return 2
-    try:
-        run(config, stop, inputs.core, inputs.source, inputs.spec, inputs.world)
-    except zenoh.ZError as exc:  # e.g. no hub within --connect-timeout
-        log.error("perception failed: %s", str(exc).split(" at /")[0])
-        return 1
+        serve_inputs(config, stop, inputs.core, inputs.source, inputs.spec, inputs.world)
     finally:
         inputs.source.close()
-    logging.shutdown()
-    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the service until SIGINT or SIGTERM; returns the exit status."""
+    return serve("perception", parse_args(argv), run, log, (PerceptionError, UnknownObject))
 
 
 if __name__ == "__main__":

@@ -21,12 +21,15 @@ import time
 import zenoh
 
 from shared.contract.codec import DecodeError, decode, encode
-from shared.contract.messages import AdaptedTrajectory, EngineStatus, ErrorReply, SceneUpdate
-from shared.contract.session import has_subscribers, open_client
+from shared.contract.messages import AdaptedTrajectory, EngineStatus, SceneUpdate
+from shared.contract.session import has_subscribers
 from shared.contract.topics import Topics
 from shared.perception.errors import FrameError, SourceUnavailable
 from shared.perception.sources import Frame, FrameSource
-from shared.service.replies import reply
+from shared.service.callbacks import contained
+from shared.service.replies import Refused, declare_queryable
+from shared.service.runtime import run_client
+from shared.service.text import one_line
 from shared.service.throttle import Throttle
 
 from .config import PerceptionConfig
@@ -72,15 +75,18 @@ class PerceptionService:
 
     def start(self) -> None:
         """Declare the subscriber and queryables and start the worker."""
-        t = self.topics
-        self.session.declare_subscriber(t.engine_status(), self._on_engine_status)
+        t, s, throttle = self.topics, self.session, self._throttle
+        s.declare_subscriber(
+            t.engine_status(), contained("engine/status", self._on_engine_status, throttle)
+        )
         if self.recording is not None and self.recording.enabled:
             self.recording.start()
             # Only to draw the engine's answer into the recorded image.
-            self.session.declare_subscriber(t.adapted_trajectory(), self._on_trajectory)
+            on_trajectory = contained("engine/trajectory", self._on_trajectory, throttle)
+            s.declare_subscriber(t.adapted_trajectory(), on_trajectory)
         if self.world is not None:
-            self.session.declare_queryable(t.sim_world(), self._on_world)
-            self.session.declare_queryable(t.sim_world_set(), self._on_world_set)
+            declare_queryable(s, t.sim_world(), self._world)
+            declare_queryable(s, t.sim_world_set(), self._world_set)
         self._worker.start()
 
     def shutdown(self, timeout_s: float = 1.5) -> None:
@@ -109,21 +115,21 @@ class PerceptionService:
         except DecodeError:
             return
 
-    def _on_world(self, query_: zenoh.Query) -> None:
+    def _world(self, _payload: bytes) -> bytes:
         assert self.world is not None
-        reply(query_, self.topics.sim_world(), True, encode(self.world.snapshot()))
+        return encode(self.world.snapshot())
 
-    def _on_world_set(self, query_: zenoh.Query) -> None:
+    def _world_set(self, payload: bytes) -> bytes:
+        """Move the simulated objects; a bad request is refused, anything else answered as
+        ``internal`` (shared.service.replies.answer): every query gets an answer."""
         assert self.world is not None
         key = self.topics.sim_world_set()
         try:
-            payload = query_.payload.to_bytes() if query_.payload is not None else b""
             world = self.world.place(decode(payload, SceneUpdate))
-        except (DecodeError, UnknownObject) as exc:
-            reply(query_, key, False, encode(ErrorReply("bad_request", f"{key}: {exc}")))
-            return
-        log.info("simulated world %d: %s", world.seq, _describe(world))
-        reply(query_, key, True, encode(world))
+        except UnknownObject as exc:
+            raise Refused("bad_request", f"{key}: {exc}") from None
+        log.info("simulated world %d: %s", world.seq, one_line(_describe(world)))
+        return encode(world)
 
     # -- the frame worker --------------------------------------------------------------------
 
@@ -226,30 +232,18 @@ def run(
     spec: SourceSpec,
     world: SimWorld | None,
 ) -> None:
-    """Serve perception over Zenoh until ``stop`` is set; ``source`` is already open."""
-    log.info("perception (%s) waiting for the hub", spec)
-    session = open_client(config.connect, config.connect_timeout_s, stop, config.identity)
-    if session is None:
-        return
-    with session:
+    """Serve perception over Zenoh until ``stop`` is set; ``source`` is already open. With a
+    simulated world the process also declares the ``simworld`` token."""
+
+    def build(session: zenoh.Session) -> PerceptionService:
         recording = PerceptionRecording.open(
             config.run_id, config.recordings, config.viewer, core.pipeline.config
         )
-        service = PerceptionService(core, source, spec, session, config, world, recording)
-        service.start()
-        liveliness = session.liveliness()
-        try:
-            # Declared last: whoever sees a token can query the world at once.
-            with liveliness.declare_token(service.topics.alive("perception")):
-                if world is None:
-                    log.info("perception ready")
-                    stop.wait()
-                else:
-                    with liveliness.declare_token(service.topics.alive("simworld")):
-                        log.info(
-                            "perception ready; simulated world: %s", _describe(world.snapshot())
-                        )
-                        stop.wait()
-        finally:
-            service.shutdown()
-    log.info("perception stopped")
+        return PerceptionService(core, source, spec, session, config, world, recording)
+
+    def ready() -> str:
+        return "" if world is None else f"; simulated world: {_describe(world.snapshot())}"
+
+    log.info("perception: %s", spec)
+    tokens = ("perception",) if world is None else ("perception", "simworld")
+    run_client("perception", config, build, stop, log, tokens, ready)
