@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test unit lint types bench eval lock clean up down logs replay certs
+.PHONY: help venv test test-hosts unit lint types bench eval lock clean up down logs replay certs
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -28,6 +28,9 @@ test: $(STAMP) lint types unit ## Lint, type-check and run the whole test suite
 
 unit: $(STAMP) ## Run the test suite only
 	$(BIN)/pytest
+
+test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable
+	$(BIN)/pytest tests/hosts -s
 
 lint: $(STAMP) ## ruff
 	$(BIN)/ruff check .
