@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 
 from shared.contract.topics import DEFAULT_PREFIX
-from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.lifecycle import add_client_arguments, client_options, configure_logging
 from shared.service.runtime import serve
 
 from .service import DemostoreConfig, log, run
@@ -25,10 +25,7 @@ def parse_args(argv: list[str] | None = None) -> DemostoreConfig:
     configure_logging(args.log_level)
     return DemostoreConfig(
         db=args.db,
-        connect=tuple(args.connect),
-        prefix=args.prefix,
-        connect_timeout_s=args.connect_timeout,
-        identity=args.identity,
+        **client_options(args),
     )
 
 

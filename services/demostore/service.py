@@ -17,7 +17,8 @@ from pathlib import Path
 
 import zenoh
 
-from shared.contract.topics import DEFAULT_PREFIX, DEMOSTORE_OPS, Topics
+from shared.contract.topics import DEMOSTORE_OPS, Topics
+from shared.service.lifecycle import ClientConfig
 from shared.service.replies import error_payload, payload_of, reply
 from shared.service.runtime import run_client
 
@@ -28,24 +29,15 @@ log = logging.getLogger("services.demostore")
 
 
 @dataclass(frozen=True)
-class DemostoreConfig:
+class DemostoreConfig(ClientConfig):
     """How the demostore runs.
 
-    Attributes:
+    Attributes (besides the hub options of :class:`ClientConfig`):
         db: the SQLite file (created with its directory).
-        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
-        prefix: topic prefix of the system.
-        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
-        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
-            None: plain TCP.
         queue_size: requests waiting for the worker before new ones are refused as busy.
     """
 
     db: Path = Path("recordings/demos.sqlite")
-    connect: tuple[str, ...] = ()
-    prefix: str = DEFAULT_PREFIX
-    connect_timeout_s: float | None = None
-    identity: Path | None = None
     queue_size: int = 64
 
 

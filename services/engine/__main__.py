@@ -10,7 +10,7 @@ from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.errors import InvalidParameters
 from shared.engine.params import FORCE_LAWS, EngineParams
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.lifecycle import add_client_arguments, client_options, configure_logging
 from shared.service.runtime import serve
 
 from .config import EngineConfig
@@ -69,10 +69,7 @@ def parse_args(argv: list[str] | None = None) -> EngineConfig:
     except InvalidParameters as exc:
         parser.error(str(exc))
     return EngineConfig(
-        connect=tuple(args.connect),
-        prefix=args.prefix,
-        connect_timeout_s=args.connect_timeout,
-        identity=args.identity,
+        **client_options(args),
         mode=args.mode,
         max_rate_hz=args.max_rate,
         params=params,

@@ -5,23 +5,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from shared.contract.topics import DEFAULT_PREFIX
 from shared.engine.params import EngineParams
+from shared.service.lifecycle import ClientConfig
 
 from .core import Mode
 from .workspace import Workspace
 
 
 @dataclass(frozen=True)
-class EngineConfig:
+class EngineConfig(ClientConfig):
     """How the engine service runs.
 
-    Attributes:
-        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
-        prefix: topic prefix of the system.
-        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
-        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
-            None: plain TCP.
+    Attributes (besides the hub options of :class:`ClientConfig`):
         mode: ``simulate`` (RK4 steps, online) or ``solve`` (jump to the equilibrium).
         max_rate_hz: most trajectory publications per second [Hz]; ≤ 0: no limit.
         heartbeat_s: status period while nothing changes [s].
@@ -37,10 +32,6 @@ class EngineConfig:
             memory.py); None: a restart starts idle.
     """
 
-    connect: tuple[str, ...] = ()
-    prefix: str = DEFAULT_PREFIX
-    connect_timeout_s: float | None = None
-    identity: Path | None = None
     mode: Mode = "simulate"
     max_rate_hz: float = 30.0
     heartbeat_s: float = 1.0

@@ -21,7 +21,7 @@ from shared.perception.markermap import read_reference_map
 from shared.perception.pipeline import PerceptionPipeline, PipelineConfig
 from shared.perception.sources import FrameSource
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.lifecycle import add_client_arguments, client_options, configure_logging
 from shared.service.runtime import serve
 
 from .config import PerceptionConfig, lost_after_error
@@ -101,10 +101,7 @@ def parse_args(argv: list[str] | None = None) -> PerceptionConfig:
         deadband_m=args.deadband_mm / 1000.0,
         deadband_rad=math.radians(args.deadband_deg),
         lost_after_s=args.lost_after,
-        connect=tuple(args.connect),
-        prefix=args.prefix,
-        connect_timeout_s=args.connect_timeout,
-        identity=args.identity,
+        **client_options(args),
         run_id=args.run_id,
         recordings=args.recordings,
         viewer=args.viewer or None,

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
-from shared.contract.topics import DEFAULT_PREFIX
+from shared.service.lifecycle import ClientConfig
 
 from .core import LOST_AFTER_S
 
@@ -15,10 +15,10 @@ DEPLOY = Path(__file__).resolve().parents[2] / "deploy" / "perception"
 
 
 @dataclass(frozen=True)
-class PerceptionConfig:
+class PerceptionConfig(ClientConfig):
     """How the perception service runs.
 
-    Attributes:
+    Attributes (besides the hub options of :class:`ClientConfig`):
         camera: OpenCV calibration YAML (intrinsics).
         markers: the marker → reference map (YAML).
         extrinsics: the camera pose in the robot base frame: a file or seven numbers.
@@ -31,11 +31,6 @@ class PerceptionConfig:
             the engine re-adapts on every update, and must not chase pixel noise.
         lost_after_s: a reference not seen for longer than this is reported lost [s]
             (docs/perception.md, "Lost references"); at least two frame periods.
-        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
-        prefix: topic prefix of the system.
-        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
-        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
-            None: plain TCP.
         reopen_s: pause before reopening a source that stopped delivering [s].
         summary_s: period of the log line with frame rate and timing [s]; ≤ 0: never.
         run_id: the run to record into (``recordings/<run-id>/perception.rrd``); None: none.
@@ -52,10 +47,6 @@ class PerceptionConfig:
     deadband_m: float = 0.001
     deadband_rad: float = math.radians(0.5)
     lost_after_s: float = LOST_AFTER_S
-    connect: tuple[str, ...] = ()
-    prefix: str = DEFAULT_PREFIX
-    connect_timeout_s: float | None = None
-    identity: Path | None = None
     reopen_s: float = 1.0
     summary_s: float = 30.0
     run_id: str | None = None

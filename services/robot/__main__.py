@@ -12,7 +12,7 @@ from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
 from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
-from shared.service.lifecycle import add_client_arguments, configure_logging
+from shared.service.lifecycle import add_client_arguments, client_options, configure_logging
 from shared.service.runtime import run_client, serve
 
 from .config import RobotConfig
@@ -66,10 +66,7 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
     configure_logging(args.log_level)
     try:
         return RobotConfig(
-            connect=tuple(args.connect),
-            prefix=args.prefix,
-            connect_timeout_s=args.connect_timeout,
-            identity=args.identity,
+            **client_options(args),
             backend=args.backend,
             rate_hz=args.rate_hz,
             follow=args.follow,

@@ -5,19 +5,14 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from shared.contract.topics import DEFAULT_PREFIX
+from shared.service.lifecycle import ClientConfig
 
 
 @dataclass(frozen=True)
-class RobotConfig:
+class RobotConfig(ClientConfig):
     """How the robot service runs.
 
-    Attributes:
-        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
-        prefix: topic prefix of the system.
-        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
-        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
-            None: plain TCP.
+    Attributes (besides the hub options of :class:`ClientConfig`):
         backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``).
         rate_hz: RobotState publication (and driver polling) rate [Hz].
         follow: execute every converged adapted trajectory without a command.
@@ -35,10 +30,6 @@ class RobotConfig:
         viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
     """
 
-    connect: tuple[str, ...] = ()
-    prefix: str = DEFAULT_PREFIX
-    connect_timeout_s: float | None = None
-    identity: Path | None = None
     backend: str = "sim"
     rate_hz: float = 100.0
     follow: bool = False

@@ -11,8 +11,12 @@ import argparse
 import logging
 import signal
 import threading
+from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
+from typing import Any
+
+from shared.contract.topics import DEFAULT_PREFIX
 
 
 def stop_on_signals(logger: logging.Logger | None = None) -> threading.Event:
@@ -64,3 +68,33 @@ def add_client_arguments(parser: argparse.ArgumentParser, prefix_default: str) -
         "certificate; none: plain TCP (docs/security.md)",
     )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
+
+
+@dataclass(frozen=True)
+class ClientConfig:
+    """What every client service's configuration starts with: the options of
+    :func:`add_client_arguments` (a service's config dataclass extends it).
+
+    Attributes:
+        connect: hub endpoints; empty keeps deploy/zenoh/client.json5's (tcp/127.0.0.1:7447).
+        prefix: topic prefix of the system.
+        connect_timeout_s: how long to wait for the hub at start [s]; None waits forever.
+        identity: the identity directory (``pbd secure init``) for TLS to a secure hub;
+            None: plain TCP.
+    """
+
+    connect: tuple[str, ...] = ()
+    prefix: str = DEFAULT_PREFIX
+    connect_timeout_s: float | None = None
+    identity: Path | None = None
+
+
+def client_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`ClientConfig` fields from arguments parsed with :func:`add_client_arguments`
+    (keywords for a service's config)."""
+    return {
+        "connect": tuple(args.connect),
+        "prefix": args.prefix,
+        "connect_timeout_s": args.connect_timeout,
+        "identity": args.identity,
+    }

@@ -22,7 +22,6 @@ import contextlib
 import logging
 import threading
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Protocol, TypeVar
 
 import zenoh
@@ -30,7 +29,7 @@ import zenoh
 from shared.contract.session import init_rust_logging, open_client
 from shared.contract.topics import Topics
 
-from .lifecycle import stop_on_signals
+from .lifecycle import ClientConfig, stop_on_signals
 
 C = TypeVar("C")
 
@@ -44,26 +43,6 @@ class Edge(Protocol):
 
     def shutdown(self) -> None:
         """Stop the threads (the session is still open)."""
-
-
-class ClientConfig(Protocol):
-    """What :func:`run_client` reads from a service's configuration."""
-
-    @property
-    def connect(self) -> tuple[str, ...]:
-        """Hub endpoints; empty: the client profile's."""
-
-    @property
-    def connect_timeout_s(self) -> float | None:
-        """How long to wait for the hub [s]; None: forever."""
-
-    @property
-    def prefix(self) -> str:
-        """Topic prefix of the system."""
-
-    @property
-    def identity(self) -> Path | None:
-        """The identity directory for TLS to a secure hub; None: plain TCP."""
 
 
 def run_client(
