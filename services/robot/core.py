@@ -157,6 +157,8 @@ class RobotCore:
             self._halt = self._halt or verdict.halt
             self.refuse("lineage", verdict.reason or "")
             return None
+        if msg.scene_seq == run.scene_seq:
+            return None  # the engine refining the same scene: only a new scene retargets
         return self._job(
             run.task,
             msg,

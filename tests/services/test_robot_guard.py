@@ -149,3 +149,17 @@ def test_a_fork_of_the_running_lineage_stops_the_arm() -> None:
     assert core.tick(state(0.25), 0.25) is Tick.TRIP
     status = core.status(state(0.3, Motion.STOPPED), 1.0)
     assert status.motion == "stopped" and "two trajectories claim" in (status.error or "")
+
+
+def test_a_refinement_of_the_running_scene_does_not_retarget_but_keeps_the_chain() -> None:
+    core = RobotCore(RobotConfig())
+    engine = LineageStamper("s")
+    first = engine.stamp(line(0.01, scene=1), "d")
+    core.on_trajectory(first, 0.0)
+    started(core, core.on_command(approve(first, 10), 0.0))
+    refined = engine.stamp(line(0.011, scene=1), "d")  # converged again, same scene
+    assert core.on_trajectory(refined, 0.1) is None and not core.errors
+    newer = engine.stamp(line(0.02, scene=2), "d")  # its parent is the refinement
+    assert newer.parent == trajectory_digest(refined)
+    joined = core.on_trajectory(newer, 0.2)
+    assert joined is not None and joined.retarget
