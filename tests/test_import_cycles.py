@@ -23,11 +23,7 @@ PACKAGES = ("shared", "services", "bench")
 
 #: Import edges (importer, imported) that close a circle being removed elsewhere; each must
 #: still close one (delete the entry once it does not).
-ALLOWED: dict[tuple[str, str], str] = {
-    ("services.robot.queries", "services.robot.service"): (
-        "the robot service's query functions reach into the service (issue 18 item 1)"
-    ),
-}
+ALLOWED: dict[tuple[str, str], str] = {}
 
 
 def project_modules(root: Path = ROOT) -> dict[str, Path]:
