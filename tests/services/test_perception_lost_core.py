@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from services.perception.config import DEPLOY
+from services.perception.config import DEPLOY, lost_after_error
 from services.perception.core import FrameOutcome, PerceptionCore
 from services.perception.simworld import SimWorld, SimWorldCamera, read_world
 from shared.contract.messages import ReferenceEntry, SceneUpdate
@@ -95,3 +95,12 @@ def test_a_camera_that_stops_delivering_loses_every_reference_on_the_wall_clock(
     }
     assert cam.core.tick(cam.t + 0.7).scene is None  # said once
     assert len(outcome.notes) == 3 and all("not seen for 0.6 s" in n for n in outcome.notes)
+
+
+def test_a_lost_time_shorter_than_two_frames_is_refused_at_the_command_line() -> None:
+    assert lost_after_error(1.0, 15.0) is None and lost_after_error(0.1, 0.0) is None
+    assert lost_after_error(0.1, 15.0) == (
+        "--lost-after: 0.1 s is less than two frames at --rate-hz 15 (at least 0.133333 s): "
+        "every reference would be lost between two frames"
+    )
+    assert lost_after_error(float("nan"), 15.0) == "--lost-after: must be a time > 0 s, got nan"
