@@ -131,11 +131,12 @@ class RobotCore:
         """Keep the newest trajectory; a job if it retargets the motion or must be followed."""
         self.latest = msg
         self.engine_alive(now)
-        if self._check_resting(msg):
-            return None  # stopping: no retarget, no follow
+        halt = self._check_resting(msg)
         if not msg.converged:
             return None
-        digest, fork = self.guard.received(msg)
+        digest, fork = self.guard.received(msg)  # known to the guard, even when stopping
+        if halt:
+            return None  # stopping: no retarget, no follow
         run = self.execution.job if self.execution is not None else None
         if self._executing and run is not None:
             if run.task == "guide" or digest == run.digest:
