@@ -28,6 +28,15 @@ Only atan2, sin and cos differ: libm's or a Taylor series cut below rounding for
 ulp or two of the true value, so the two kernels agree to ~1e-15 after hundreds of steps, not
 bitwise (tests/engine/test_fast.py checks 1e-9).
 
+Arguments travel in named bundles, the constant part apart from the changing ones as in
+Pinocchio's Model/Data split: :class:`LinkModel` (the links and force laws of one demonstration
+and its parameters), :class:`SceneArrays` (slot poses, obstacles), :class:`StateArrays` and
+:class:`Accelerations` (where a step starts), :class:`Scratch` (one simulation's working arrays)
+and :class:`Step` (what a step writes). Every call site names what it passes; a field is read by
+name. Measured against the former positional kernel (31 arrays) in one process, interleaved:
+the same states bit for bit, ~2 µs more per step at n = 100 (~98 against ~96 µs, the typing of
+the bundles at the call), none measurable at n = 1,000 (~0.7 ms).
+
 Compilation and caching: the kernels are compiled on first use (a few seconds) and cached on disk
 (``cache=True``), next to this file in ``__pycache__`` or, where the package directory is read
 only, in numba's user-wide cache directory; ``NUMBA_CACHE_DIR`` chooses another place. When no
@@ -41,7 +50,7 @@ from __future__ import annotations
 import functools
 import logging
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import Any, NamedTuple, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,6 +94,143 @@ def _jit(func: _F) -> _F:
         # can be written (read-only installs, no home directory).
         logger.warning("numba cache unavailable (%s); compiling in memory (NUMBA_CACHE_DIR)", exc)
         return numba.njit(cache=False, **options)(func)  # type: ignore[no-any-return]
+
+
+# -- bundles ----------------------------------------------------------------------------------
+# The kernels' arguments, named: the constant model apart from the scene and from the scratch
+# data, as Pinocchio's Model and Data. Named tuples, because numba compiles them to plain structs
+# (a field is read at no cost) and caches functions that take them; a structref's constructor
+# is compiled anew in every process, a jitclass is not cached.
+
+
+class LinkModel(NamedTuple):
+    """What one demonstration and its parameters fix: the links and the force laws (III-B).
+
+    Links in per-receiver rows (CSR): receiver i's links are ``row_link[row_ptr[i]:row_ptr[i+1]]``
+    in increasing index (the reference's summation order).
+    """
+
+    source: NDArray[np.intp]  # (L,) a particle (< n) or n + a reference slot
+    offset: Array  # (L, 7) the link's target pose in its source's frame [m, xyzw]
+    row_ptr: NDArray[np.intp]  # (n + 1,)
+    row_link: NDArray[np.intp]  # (L,)
+    gain: Array  # (L,) position gain [N/m]
+    gain_rot: Array  # (L,) rotation gain [N·m/rad]
+    paper_law: bool  # the paper's cubic law, else linear
+    k_collision: float  # obstacle gain [N·m]
+    shifted: bool  # obstacle force shifted to zero at 2R, else the printed k/d
+
+
+class SceneArrays(NamedTuple):
+    """What the scene sets: the reference slots' poses and the obstacles."""
+
+    slots: Array  # (m, 7) reference slots, then the robot start [m, xyzw]
+    obs_pos: Array  # (o, 3) obstacle centres [m]
+    obs_radius: Array  # (o,) [m]
+    candidate: NDArray[np.bool_]  # (n, o) whether obstacle o may act on sample i
+
+
+class Poses(NamedTuple):
+    """Positions (n, 3) [m] and orientations (n, 4) [xyzw] of the particles."""
+
+    p: Array
+    q: Array
+
+
+class StateArrays(NamedTuple):
+    """Poses, velocities (n, 3) [m/s] and world-frame angular velocities (n, 3) [rad/s]."""
+
+    p: Array
+    q: Array
+    v: Array
+    w: Array
+
+
+class Accelerations(NamedTuple):
+    """Damped accelerations (n, 3) [m/s²] and angular accelerations (n, 3) [rad/s²]."""
+
+    a: Array
+    alpha: Array
+
+
+class Rates(NamedTuple):
+    """What a state moves along: velocity and angular velocity for the pose, accelerations for
+    them (the rates of :class:`StateArrays`)."""
+
+    v: Array
+    w: Array
+    a: Array
+    alpha: Array
+
+
+class Wrench(NamedTuple):
+    """Net force (n, 3) [N] and torque (n, 3) [N·m] on each particle."""
+
+    F: Array
+    tau: Array
+
+
+class Scratch(NamedTuple):
+    """One simulation's working arrays for a step (as Pinocchio's Data), all (n, 3) but
+    ``stage_q`` (n, 4): an RK4 stage's state and accelerations, its forces, the running sums.
+
+    They cross into numba as two blocks (:meth:`blocks`; two arrays are typed faster than
+    twelve) and are named again inside by :func:`_scratch`.
+    """
+
+    stage_p: Array
+    stage_q: Array
+    stage_v: Array
+    stage_w: Array
+    stage_a: Array
+    stage_alpha: Array
+    F: Array
+    tau: Array
+    sum_v: Array
+    sum_w: Array
+    sum_a: Array
+    sum_alpha: Array
+
+    @staticmethod
+    def blocks(n: int) -> tuple[Array, Array]:
+        """Uninitialised scratch for ``n`` particles: the (n, 3) arrays as one (11, n, 3) block,
+        and ``stage_q`` (n, 4)."""
+        return np.empty((len(Scratch._fields) - 1, n, 3)), np.empty((n, 4))
+
+
+class Step(NamedTuple):
+    """What a step writes: the new state (p, q, v, w), its conservative force and torque, and its
+    damped accelerations (the next step's start); (n, 3) but ``q`` (n, 4)."""
+
+    p: Array
+    q: Array
+    v: Array
+    w: Array
+    F: Array
+    tau: Array
+    a: Array
+    alpha: Array
+
+    @classmethod
+    def empty(cls, n: int) -> Step:
+        """New, uninitialised outputs for ``n`` particles (two allocations)."""
+        block, q = np.empty((7, n, 3)), np.empty((n, 4))
+        return cls(block[0], q, block[1], block[2], block[3], block[4], block[5], block[6])
+
+    @property
+    def state(self) -> StateArrays:
+        """The new state."""
+        return StateArrays(self.p, self.q, self.v, self.w)
+
+    @property
+    def wrench(self) -> Wrench:
+        """Its conservative force and torque."""
+        return Wrench(self.F, self.tau)
+
+    @property
+    def accel(self) -> Accelerations:
+        """Its damped accelerations."""
+        return Accelerations(self.a, self.alpha)
 
 
 # -- kernels ---------------------------------------------------------------------------------
@@ -132,26 +278,17 @@ def _exp_scale(theta: float) -> tuple[float, float]:
 
 
 @_jit
-def _link_forces(
-    p: Array,
-    q: Array,
-    slots: Array,
-    source: NDArray[np.intp],
-    offset: Array,
-    row_ptr: NDArray[np.intp],
-    row_link: NDArray[np.intp],
-    gain: Array,
-    gain_rot: Array,
-    paper_law: bool,
-    F: Array,
-    tau: Array,
-) -> None:
-    """Net link force ``F`` (n, 3) [N] and torque ``tau`` (n, 3) [N·m] at poses (p, q) (III-B).
+def _link_forces(model: LinkModel, slots: Array, at: Poses, out: Wrench) -> None:
+    """Net link force ``out.F`` (n, 3) [N] and torque ``out.tau`` (n, 3) [N·m] at poses ``at``
+    (III-B), the reference slots at ``slots`` (m, 7).
 
     For each receiver i, its links l in increasing index: target ``t = t_src · offset_l``,
     ``e = p_t − p_i``, ``r = log(q_t ⊗ q_i⁻¹)`` on the shortest arc, ``F_i += g_l · f(e)``,
     ``tau_i += g_rot_l · f(r)``. Sources ``≥ n`` are reference slots (rows of ``slots``).
     """
+    p, q = at.p, at.q
+    source, offset, gain, gain_rot = model.source, model.offset, model.gain, model.gain_rot
+    F, tau = out.F, out.tau
     n = p.shape[0]
     for i in range(n):
         fx = 0.0
@@ -168,8 +305,8 @@ def _link_forces(
         cy = -q[i, 1]
         cz = -q[i, 2]
         cw = q[i, 3]
-        for jj in range(row_ptr[i], row_ptr[i + 1]):
-            link = row_link[jj]
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            link = model.row_link[jj]
             j = source[link]
             if j < n:
                 apx, apy, apz = p[j, 0], p[j, 1], p[j, 2]
@@ -207,7 +344,7 @@ def _link_forces(
             rz = dz * scale
             g = gain[link]
             gr = gain_rot[link]
-            if paper_law:
+            if model.paper_law:
                 m = (ex * ex + ey * ey) + ez * ez
                 ex, ey, ez = m * ex, m * ey, m * ez
                 m = (rx * rx + ry * ry) + rz * rz
@@ -227,20 +364,14 @@ def _link_forces(
 
 
 @_jit
-def _add_obstacle_forces(
-    p: Array,
-    obs_pos: Array,
-    obs_radius: Array,
-    candidate: NDArray[np.bool_],
-    k_collision: float,
-    shifted: bool,
-    F: Array,
-) -> None:
+def _add_obstacle_forces(model: LinkModel, scene: SceneArrays, p: Array, F: Array) -> None:
     """Add the repulsion of the obstacles acting on each sample now (III-B, III-C) to ``F``.
 
     Magnitude ``k/d`` (printed) or ``k·(1/d − 1/(2R))`` (shifted) while ``d < 2R``, as
     :func:`.potentials.obstacle_forces`; the per-sample sum is formed first, then added, as there.
     """
+    obs_pos, obs_radius, candidate = scene.obs_pos, scene.obs_radius, scene.candidate
+    k_collision = model.k_collision
     m = obs_pos.shape[0]
     if m == 0 or k_collision == 0.0:
         return
@@ -256,7 +387,7 @@ def _add_obstacle_forces(
             cutoff = 2.0 * obs_radius[o]
             if candidate[i, o] and d2 < cutoff * cutoff:
                 scale = k_collision / d2
-                if shifted:
+                if model.shifted:
                     scale = scale - k_collision / (np.sqrt(d2) * cutoff)
                 sx += dx * scale
                 sy += dy * scale
@@ -267,73 +398,42 @@ def _add_obstacle_forces(
 
 
 @_jit
-def _forces(
-    p: Array,
-    q: Array,
-    slots: Array,
-    source: NDArray[np.intp],
-    offset: Array,
-    row_ptr: NDArray[np.intp],
-    row_link: NDArray[np.intp],
-    gain: Array,
-    gain_rot: Array,
-    paper_law: bool,
-    obs_pos: Array,
-    obs_radius: Array,
-    candidate: NDArray[np.bool_],
-    k_collision: float,
-    shifted: bool,
-    F: Array,
-    tau: Array,
-) -> None:
-    """Conservative force and torque (no damping): links, then obstacles."""
-    _link_forces(p, q, slots, source, offset, row_ptr, row_link, gain, gain_rot, paper_law, F, tau)
-    _add_obstacle_forces(p, obs_pos, obs_radius, candidate, k_collision, shifted, F)
+def _forces(model: LinkModel, scene: SceneArrays, at: Poses, out: Wrench) -> None:
+    """Conservative force and torque (no damping) at poses ``at``: links, then obstacles."""
+    _link_forces(model, scene.slots, at, out)
+    _add_obstacle_forces(model, scene, at.p, out.F)
 
 
 @_jit
-def _advance(
-    p: Array,
-    q: Array,
-    v: Array,
-    w: Array,
-    h: float,
-    rv: Array,
-    rw: Array,
-    ra: Array,
-    ralpha: Array,
-    out_p: Array,
-    out_q: Array,
-    out_v: Array,
-    out_w: Array,
-) -> None:
-    """The state ``h`` [s] on from (p, q, v, w) along the rates: ``p + h·v``,
-    ``exp(h·ω) ⊗ q`` (world-frame ω, left), ``v + h·a``, ``ω + h·α`` (III-D)."""
+def _advance(start: StateArrays, h: float, rate: Rates, out: StateArrays) -> None:
+    """The state ``h`` [s] on from ``start`` along ``rate``: ``p + h·v``, ``exp(h·ω) ⊗ q``
+    (world-frame ω, left), ``v + h·a``, ``ω + h·α`` (III-D)."""
+    p, q, v, w = start.p, start.q, start.v, start.w
     for i in range(p.shape[0]):
         for c in range(3):
-            out_p[i, c] = p[i, c] + h * rv[i, c]
+            out.p[i, c] = p[i, c] + h * rate.v[i, c]
         # quat_exp(h·ω), with sin(θ/2)/θ → 1/2 − θ²/48 near 0.
-        x = h * rw[i, 0]
-        y = h * rw[i, 1]
-        z = h * rw[i, 2]
+        x = h * rate.w[i, 0]
+        y = h * rate.w[i, 1]
+        z = h * rate.w[i, 2]
         k, aw = _exp_scale(np.sqrt((x * x + y * y) + z * z))
         ax, ay, az = x * k, y * k, z * k
         bx, by, bz, bw = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
-        out_q[i, 0] = aw * bx + ax * bw + ay * bz - az * by
-        out_q[i, 1] = aw * by - ax * bz + ay * bw + az * bx
-        out_q[i, 2] = aw * bz + ax * by - ay * bx + az * bw
-        out_q[i, 3] = aw * bw - ax * bx - ay * by - az * bz
+        out.q[i, 0] = aw * bx + ax * bw + ay * bz - az * by
+        out.q[i, 1] = aw * by - ax * bz + ay * bw + az * bx
+        out.q[i, 2] = aw * bz + ax * by - ay * bx + az * bw
+        out.q[i, 3] = aw * bw - ax * bx - ay * by - az * bz
         for c in range(3):
-            out_v[i, c] = v[i, c] + h * ra[i, c]
-            out_w[i, c] = w[i, c] + h * ralpha[i, c]
+            out.v[i, c] = v[i, c] + h * rate.a[i, c]
+            out.w[i, c] = w[i, c] + h * rate.alpha[i, c]
 
 
 @_jit
-def _damped(F: Array, tau: Array, v: Array, w: Array, c: float, a: Array, alpha: Array) -> None:
+def _damped(wrench: Wrench, v: Array, w: Array, c: float, out: Accelerations) -> None:
     """Accelerations ``F − c·v``, ``τ − c·ω``: the drag opposes the velocities (III-B; unit mass
     and inertia). Flat loops over the (n, 3) buffers: no 2-D index arithmetic."""
-    f, t, vf, wf = F.reshape(-1), tau.reshape(-1), v.reshape(-1), w.reshape(-1)
-    af, bf = a.reshape(-1), alpha.reshape(-1)
+    f, t, vf, wf = wrench.F.reshape(-1), wrench.tau.reshape(-1), v.reshape(-1), w.reshape(-1)
+    af, bf = out.a.reshape(-1), out.alpha.reshape(-1)
     for k in range(f.size):
         af[k] = f[k] - c * vf[k]
     for k in range(t.size):
@@ -349,82 +449,58 @@ def _accumulate(acc: Array, x: Array, weight: float) -> None:
 
 
 @_jit
-def _rk4_step(
-    p: Array,
-    q: Array,
-    v: Array,
-    w: Array,
-    a1: Array,
-    b1: Array,
+def _rk4(
+    model: LinkModel,
+    scene: SceneArrays,
+    start: StateArrays,
+    accel: Accelerations,
     dt: float,
     damping: float,
-    slots: Array,
-    source: NDArray[np.intp],
-    offset: Array,
-    row_ptr: NDArray[np.intp],
-    row_link: NDArray[np.intp],
-    gain: Array,
-    gain_rot: Array,
-    paper_law: bool,
-    obs_pos: Array,
-    obs_radius: Array,
-    candidate: NDArray[np.bool_],
-    k_collision: float,
-    shifted: bool,
-    work: Array,
-    work_q: Array,
-    out_p: Array,
-    out_q: Array,
-    out_v: Array,
-    out_w: Array,
-    out_F: Array,
-    out_tau: Array,
-    out_a: Array,
-    out_alpha: Array,
+    scratch: Scratch,
+    out: Step,
 ) -> tuple[float, float, float]:
-    """One classic RK4 step of ``dt`` [s] from (p, q, v, w) with accelerations (a1, b1) there
+    """One classic RK4 step of ``dt`` [s] from ``start`` with accelerations ``accel`` there
     (III-D, as :func:`.integrator.rk4_step`), then the forces at the new state.
 
-    Writes the new state, its conservative force/torque (out_F, out_tau) and its damped
-    accelerations (out_a, out_alpha, the next step's k1). Returns the stop test's inputs: the
-    largest per-sample |F| or |τ|, and the Frobenius norms ‖F‖, ‖τ‖ [N, N·m].
-    ``work`` is (11, n, 3) and ``work_q`` (1, n, 4) scratch.
+    Writes ``out``: the new state, its conservative force/torque and its damped accelerations
+    (the next step's k1). Returns the stop test's inputs: the largest per-sample |F| or |τ|, and
+    the Frobenius norms ‖F‖, ‖τ‖ [N, N·m].
     """
-    n = p.shape[0]
-    sp, sv, sw = work[0], work[1], work[2]
-    sa, sb = work[3], work[4]
-    acc_v, acc_w, acc_a, acc_b = work[5], work[6], work[7], work[8]
-    fF, ftau = work[9], work[10]
-    sq = work_q[0]
-    half = 0.5 * dt
+    n = start.p.shape[0]
+    stage = StateArrays(p=scratch.stage_p, q=scratch.stage_q, v=scratch.stage_v, w=scratch.stage_w)
+    stage_accel = Accelerations(a=scratch.stage_a, alpha=scratch.stage_alpha)
+    # A stage's rates: its own velocities and accelerations.
+    stage_rate = Rates(v=stage.v, w=stage.w, a=stage_accel.a, alpha=stage_accel.alpha)
+    wrench = Wrench(F=scratch.F, tau=scratch.tau)
     # Running sums in RK4's order ((x1 + 2·x2) + 2·x3) + x4, started from stage 1.
-    acc_v[:] = v
-    acc_w[:] = w
-    acc_a[:] = a1
-    acc_b[:] = b1
+    sums = Rates(v=scratch.sum_v, w=scratch.sum_w, a=scratch.sum_a, alpha=scratch.sum_alpha)
+    sums.v[:] = start.v
+    sums.w[:] = start.w
+    sums.a[:] = accel.a
+    sums.alpha[:] = accel.alpha
     # Stages 2 and 3 from the step's start along the previous stage's rates, stage 4 a full step.
     # The stage velocities may overwrite the rates they are computed from: _advance reads a
     # particle's rates before it writes that particle's velocities.
-    _advance(p, q, v, w, half, v, w, a1, b1, sp, sq, sv, sw)
-    for stage in range(3):
-        if stage > 0:
-            _advance(p, q, v, w, dt if stage == 2 else half, sv, sw, sa, sb, sp, sq, sv, sw)
-        _forces(
-            sp, sq, slots, source, offset, row_ptr, row_link, gain, gain_rot, paper_law,
-            obs_pos, obs_radius, candidate, k_collision, shifted, fF, ftau,
-        )  # fmt: skip
-        _damped(fF, ftau, sv, sw, damping, sa, sb)
-        weight = 1.0 if stage == 2 else 2.0
-        _accumulate(acc_v, sv, weight)
-        _accumulate(acc_w, sw, weight)
-        _accumulate(acc_a, sa, weight)
-        _accumulate(acc_b, sb, weight)
-    for acc in (acc_v, acc_w, acc_a, acc_b):
+    half = 0.5 * dt
+    _advance(start, half, Rates(v=start.v, w=start.w, a=accel.a, alpha=accel.alpha), stage)
+    for k in range(3):
+        if k > 0:
+            _advance(start, dt if k == 2 else half, stage_rate, stage)
+        _forces(model, scene, Poses(p=stage.p, q=stage.q), wrench)
+        _damped(wrench, stage.v, stage.w, damping, stage_accel)
+        weight = 1.0 if k == 2 else 2.0
+        _accumulate(sums.v, stage.v, weight)
+        _accumulate(sums.w, stage.w, weight)
+        _accumulate(sums.a, stage_accel.a, weight)
+        _accumulate(sums.alpha, stage_accel.alpha, weight)
+    for acc in (sums.v, sums.w, sums.a, sums.alpha):
         flat = acc.reshape(-1)
         for k in range(flat.size):
             flat[k] = flat[k] / 6.0
-    _advance(p, q, v, w, dt, acc_v, acc_w, acc_a, acc_b, out_p, out_q, out_v, out_w)
+    new = StateArrays(p=out.p, q=out.q, v=out.v, w=out.w)
+    _advance(start, dt, sums, new)
     # Renormalise: the products of unit quaternions drift off unit length by rounding.
+    out_q = new.q
     for i in range(n):
         norm = np.sqrt(
             ((out_q[i, 0] * out_q[i, 0] + out_q[i, 1] * out_q[i, 1]) + out_q[i, 2] * out_q[i, 2])
@@ -432,23 +508,86 @@ def _rk4_step(
         )
         for c in range(4):
             out_q[i, c] = out_q[i, c] / norm
-    _forces(
-        out_p, out_q, slots, source, offset, row_ptr, row_link, gain, gain_rot, paper_law,
-        obs_pos, obs_radius, candidate, k_collision, shifted, out_F, out_tau,
-    )  # fmt: skip
-    _damped(out_F, out_tau, out_v, out_w, damping, out_a, out_alpha)
+    wrench_new = Wrench(F=out.F, tau=out.tau)
+    _forces(model, scene, Poses(p=new.p, q=new.q), wrench_new)
+    _damped(wrench_new, new.v, new.w, damping, Accelerations(a=out.a, alpha=out.alpha))
     largest = 0.0
     sum_f = 0.0
     sum_t = 0.0
+    F, tau = out.F, out.tau
     for i in range(n):
-        fx, fy, fz = out_F[i, 0], out_F[i, 1], out_F[i, 2]
-        tx, ty, tz = out_tau[i, 0], out_tau[i, 1], out_tau[i, 2]
+        fx, fy, fz = F[i, 0], F[i, 1], F[i, 2]
+        tx, ty, tz = tau[i, 0], tau[i, 1], tau[i, 2]
         f2 = (fx * fx + fy * fy) + fz * fz
         t2 = (tx * tx + ty * ty) + tz * tz
         largest = max(largest, f2, t2)
         sum_f += f2
         sum_t += t2
     return np.sqrt(largest), np.sqrt(sum_f), np.sqrt(sum_t)
+
+
+@_jit
+def _scratch(vectors: Array, stage_q: Array) -> Scratch:
+    """Named views of :meth:`Scratch.blocks` (any rows will do, as long as each is used once)."""
+    return Scratch(
+        stage_p=vectors[0],
+        stage_q=stage_q,
+        stage_v=vectors[1],
+        stage_w=vectors[2],
+        stage_a=vectors[3],
+        stage_alpha=vectors[4],
+        F=vectors[5],
+        tau=vectors[6],
+        sum_v=vectors[7],
+        sum_w=vectors[8],
+        sum_a=vectors[9],
+        sum_alpha=vectors[10],
+    )
+
+
+# -- entry points: plain tuples in, bundles inside ---------------------------------------------
+# Across the boundary numba types a plain tuple of arrays in C but a named tuple in Python (~20 µs
+# per step here), and an array made inside costs ~2 µs to hand out: so the entry points take each
+# bundle as ``tuple(bundle)`` and name it again at once with the bundle's own constructor (no
+# argument is matched by position by hand), and the caller allocates the outputs.
+
+
+@_jit
+def _rk4_step(
+    model: tuple[Any, ...],
+    scene: tuple[Any, ...],
+    start: tuple[Any, ...],
+    accel: tuple[Any, ...],
+    dt: float,
+    damping: float,
+    scratch: tuple[Array, Array],
+    out: tuple[Any, ...],
+) -> tuple[float, float, float]:
+    """:func:`_rk4` from plain tuples of :class:`LinkModel`, :class:`SceneArrays`,
+    :class:`StateArrays`, :class:`Accelerations` and :class:`Step`, and the two blocks of
+    :meth:`Scratch.blocks`."""
+    return _rk4(
+        LinkModel(*model),
+        SceneArrays(*scene),
+        StateArrays(*start),
+        Accelerations(*accel),
+        dt,
+        damping,
+        _scratch(scratch[0], scratch[1]),
+        Step(*out),
+    )
+
+
+@_jit
+def _forces_at(
+    model: tuple[Any, ...], scene: tuple[Any, ...], at: tuple[Any, ...]
+) -> tuple[Array, Array]:
+    """:func:`_forces` at new arrays, from plain tuples of :class:`LinkModel`,
+    :class:`SceneArrays` and :class:`Poses`."""
+    n = at[0].shape[0]
+    out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
+    _forces(LinkModel(*model), SceneArrays(*scene), Poses(*at), out)
+    return out.F, out.tau
 
 
 # -- Python side -----------------------------------------------------------------------------
@@ -466,71 +605,79 @@ def _kernel_array(x: NDArray[Any], dtype: type = np.float64) -> NDArray[Any]:
     return np.array(x, dtype=dtype, order="C")
 
 
-#: What :meth:`FastKernel.step` returns: state (p, q, v, w), forces (F, τ), damped accelerations
-#: (a, α), the largest per-sample |F| or |τ|, and ‖F‖, ‖τ‖.
-StepResult = tuple[
-    tuple[Array, Array, Array, Array], tuple[Array, Array], tuple[Array, Array], float, float, float
-]
+#: What :meth:`FastKernel.step` returns: what the step wrote, the largest per-sample |F| or |τ|,
+#: and ‖F‖, ‖τ‖.
+StepResult = tuple[Step, float, float, float]
+
+
+def link_model(links: Links, params: EngineParams) -> LinkModel:
+    """The kernels' model of ``links`` under ``params``."""
+    return _link_model(links.n, links.receiver, links.source, links.offset, links.kind == SUCCESSOR,
+                       links.psi, params)  # fmt: skip
+
+
+def _link_model(
+    n: int,
+    receiver: NDArray[np.intp],
+    source: NDArray[np.intp],
+    offset: Array,
+    is_successor: NDArray[np.bool_],
+    psi: Array,
+    params: EngineParams,
+) -> LinkModel:
+    """The links (see :class:`~.links.Links`) reordered once into per-receiver rows (CSR, links
+    in increasing index within a row: the reference's summation order), the gains computed with
+    the reference's expressions (the same values to the bit)."""
+    counts = np.bincount(receiver, minlength=n)
+    return LinkModel(
+        source=_kernel_array(source, dtype=np.intp),
+        offset=_kernel_array(offset),
+        row_ptr=np.concatenate(([0], np.cumsum(counts))).astype(np.intp),
+        row_link=np.argsort(receiver, kind="stable").astype(np.intp),
+        gain=_kernel_array(np.where(is_successor, params.k_shape, params.k_ref * psi)),
+        gain_rot=_kernel_array(np.where(is_successor, params.k_shape_rot, params.k_ref_rot * psi)),
+        paper_law=params.law == "paper",
+        k_collision=float(params.k_collision),
+        shifted=params.collision_law == "shifted",
+    )
+
+
+def scene_arrays(slots: Array, obstacles: Obstacles) -> SceneArrays:
+    """Contiguous, writeable arrays of the slot poses (m, 7) and the scene's obstacles."""
+    return SceneArrays(
+        slots=_kernel_array(slots),
+        obs_pos=_kernel_array(obstacles.positions).reshape(-1, 3),
+        obs_radius=_kernel_array(obstacles.radii),
+        candidate=_kernel_array(obstacles.candidate, dtype=np.bool_),
+    )
 
 
 class FastKernel:
     """The compiled step for one demonstration's links and parameters (III-B, III-D).
 
-    The links are reordered once into per-receiver rows (CSR, links in increasing index within a
-    row: the reference's summation order); the gains are computed with the reference's
-    expressions. Obstacle arrays are refreshed when the simulation's obstacles object changes.
+    Holds the constant :class:`LinkModel` and one :class:`Scratch`; the scene's arrays are
+    made again only when the simulation hands over other slots or obstacles.
     """
 
     def __init__(self, links: Links, params: EngineParams) -> None:
-        n = links.n
-        is_succ = links.kind == SUCCESSOR
-        # The same expressions as LinkForces, so the same gain values to the bit.
-        self._gain = _kernel_array(np.where(is_succ, params.k_shape, params.k_ref * links.psi))
-        self._gain_rot = _kernel_array(
-            np.where(is_succ, params.k_shape_rot, params.k_ref_rot * links.psi)
-        )
-        self._row_link = np.argsort(links.receiver, kind="stable").astype(np.intp)
-        counts = np.bincount(links.receiver, minlength=n)
-        self._row_ptr = np.concatenate(([0], np.cumsum(counts))).astype(np.intp)
-        self._source = _kernel_array(links.source, dtype=np.intp)
-        self._offset = _kernel_array(links.offset, dtype=np.float64)
-        self._paper = params.law == "paper"
-        self._shifted = params.collision_law == "shifted"
-        self._k_collision = float(params.k_collision)
-        self._work = np.empty((11, n, 3))
-        self._work_q = np.empty((1, n, 4))
-        self._obstacles_src: Obstacles | None = None
-        self._obs_pos = np.zeros((0, 3))
-        self._obs_radius = np.zeros(0)
-        self._candidate = np.zeros((n, 0), dtype=np.bool_)
+        self.model = link_model(links, params)
+        self.scratch = Scratch.blocks(links.n)
+        # The plain tuple handed to the entry points (see there), made once.
+        self._model = tuple(self.model)
+        self._scene_of: tuple[Array, Obstacles, tuple[Any, ...]] | None = None
 
-    def _use_obstacles(self, obstacles: Obstacles) -> None:
-        """Contiguous copies of the scene's obstacles, made once per scene (frozen object)."""
-        if obstacles is self._obstacles_src:
-            return
-        self._obs_pos = _kernel_array(obstacles.positions, dtype=np.float64).reshape(-1, 3)
-        self._obs_radius = _kernel_array(obstacles.radii, dtype=np.float64)
-        self._candidate = _kernel_array(obstacles.candidate, dtype=np.bool_)
-        self._obstacles_src = obstacles
+    def _scene(self, slots: Array, obstacles: Obstacles) -> tuple[Any, ...]:
+        """The plain :class:`SceneArrays` tuple, made again only for another slots array or
+        obstacles object: the simulation replaces them with the scene, never changes them."""
+        known = self._scene_of
+        if known is None or known[0] is not slots or known[1] is not obstacles:
+            known = self._scene_of = (slots, obstacles, tuple(scene_arrays(slots, obstacles)))
+        return known[2]
 
-    def forces(
-        self,
-        p: Array,
-        q: Array,
-        slots: Array,
-        obstacles: Obstacles,
-    ) -> tuple[Array, Array]:
+    def forces(self, p: Array, q: Array, slots: Array, obstacles: Obstacles) -> Wrench:
         """Conservative force and torque (n, 3) at (p, q), as ``ParticleSimulation.forces``."""
-        self._use_obstacles(obstacles)
-        F = np.empty((p.shape[0], 3))
-        tau = np.empty((p.shape[0], 3))
-        _forces(
-            _kernel_array(p), _kernel_array(q), _kernel_array(slots),
-            self._source, self._offset, self._row_ptr, self._row_link, self._gain, self._gain_rot,
-            self._paper, self._obs_pos, self._obs_radius, self._candidate, self._k_collision,
-            self._shifted, F, tau,
-        )  # fmt: skip
-        return F, tau
+        at = Poses(p=_kernel_array(p), q=_kernel_array(q))
+        return Wrench._make(_forces_at(self._model, self._scene(slots, obstacles), tuple(at)))
 
     def step(
         self,
@@ -541,64 +688,55 @@ class FastKernel:
         slots: Array,
         obstacles: Obstacles,
     ) -> StepResult:
-        """One RK4 step: the new (p, q, v, w), its forces (F, τ), its damped accelerations, and
-        the largest per-sample |F| or |τ| with the norms ‖F‖, ‖τ‖ (for the stop test)."""
-        self._use_obstacles(obstacles)
-        p, q, v, w = (_kernel_array(x) for x in state)
-        n = p.shape[0]
+        """One RK4 step from ``state`` (p, q, v, w) with accelerations ``accel`` (a, α) there: the
+        new state, its forces, its damped accelerations, and the largest per-sample |F| or |τ|
+        with the norms ‖F‖, ‖τ‖ (for the stop test). The returned arrays are new."""
         # Fresh outputs: a State handed out earlier must not change under its holder.
-        out = np.empty((7, n, 3))
-        out_q = np.empty((n, 4))
+        out = Step.empty(state[0].shape[0])
         largest, norm_f, norm_t = _rk4_step(
-            p, q, v, w, _kernel_array(accel[0]), _kernel_array(accel[1]),
-            float(dt), float(damping), _kernel_array(slots), self._source, self._offset,
-            self._row_ptr, self._row_link, self._gain, self._gain_rot, self._paper,
-            self._obs_pos, self._obs_radius, self._candidate, self._k_collision, self._shifted,
-            self._work, self._work_q, out[0], out_q, out[1], out[2], out[3], out[4], out[5],
-            out[6],
-        )  # fmt: skip
-        return (
-            (out[0], out_q, out[1], out[2]),
-            (out[3], out[4]),
-            (out[5], out[6]),
-            largest,
-            norm_f,
-            norm_t,
+            self._model,
+            self._scene(slots, obstacles),
+            tuple(map(_kernel_array, state)),  # a StateArrays in the kernel
+            tuple(map(_kernel_array, accel)),  # Accelerations
+            float(dt),
+            float(damping),
+            self.scratch,
+            tuple(out),
         )
+        return out, largest, norm_f, norm_t
 
 
 def _warm_up() -> None:
-    """Compile (or load from the cache) every kernel on a two-particle problem with the argument
-    types of real calls, and check the result is finite."""
+    """Compile (or load from the cache) every kernel on a two-particle problem, its arguments
+    built by the functions that build real calls' (so of the same types), and check the result
+    is finite."""
     p = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0]])
     q = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 1.0]])
     zeros = np.zeros((2, 3))
-    slots = np.array([[0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 1.0]])
-    source = np.array([1, 0, 2], dtype=np.intp)
-    offset = np.array([[-0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], [0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+    offset = np.array([[0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0], [-0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
                        [0.0, -0.04, 0.0, 0.0, 0.0, 0.0, 1.0]])  # fmt: skip
-    row_ptr = np.array([0, 2, 3], dtype=np.intp)
-    row_link = np.array([0, 2, 1], dtype=np.intp)
-    gain = np.ones(3)
-    obs_pos = np.array([[0.0, -0.02, 0.0]])
-    obs_radius = np.array([0.02])
-    candidate = np.ones((2, 1), dtype=np.bool_)
-    work = np.empty((11, 2, 3))
-    work_q = np.empty((1, 2, 4))
-    out = np.empty((7, 2, 3))
-    out_q = np.empty((2, 4))
-    for paper in (False, True):
-        result = _rk4_step(
-            p, q, zeros, zeros, zeros, zeros, 0.01, 1.0, slots, source, offset, row_ptr,
-            row_link, gain, gain, paper, obs_pos, obs_radius, candidate, 0.02, True, work,
-            work_q, out[0], out_q, out[1], out[2], out[3], out[4], out[5], out[6],
+    scene = scene_arrays(
+        np.array([[0.0, 0.05, 0.0, 0.0, 0.0, 0.0, 1.0]]),
+        Obstacles(
+            positions=np.array([[0.0, -0.02, 0.0]]),
+            radii=np.array([0.02]),
+            candidate=np.ones((2, 1), dtype=np.bool_),
+        ),
+    )
+    for law in ("linear", "paper"):
+        params = EngineParams(law=law, k_collision=0.02)
+        receiver, source = np.array([0, 1, 0], dtype=np.intp), np.array([1, 0, 2], dtype=np.intp)
+        successor = np.array([True, True, False])
+        model = _link_model(2, receiver, source, offset, successor, np.ones(3), params)
+        out = Step.empty(2)
+        norms = _rk4_step(
+            tuple(model), tuple(scene), (p, q, zeros, zeros), (zeros, zeros), 0.01, 1.0,
+            Scratch.blocks(2), tuple(out),
         )  # fmt: skip
-        if not (np.all(np.isfinite(out)) and np.all(np.isfinite(result))):
+        forces = _forces_at(tuple(model), tuple(scene), (p, q))
+        arrays = (*out, *forces)
+        if not (all(np.all(np.isfinite(x)) for x in arrays) and np.all(np.isfinite(norms))):
             raise FloatingPointError("the compiled step gave a non-finite result")
-    _forces(
-        p, q, slots, source, offset, row_ptr, row_link, gain, gain, False, obs_pos, obs_radius,
-        candidate, 0.02, True, out[0], out[1],
-    )  # fmt: skip
 
 
 @functools.cache

@@ -191,7 +191,7 @@ class ParticleSimulation:
         if self._accel is None:
             F0, tau0 = kernel.forces(s.p, s.q, self._slot_poses, self._obstacles)
             self._accel = (F0 - self.damping * s.v, tau0 - self.damping * s.w)
-        (p, q, v, w), _, accel, largest, norm_f, norm_tau = kernel.step(
+        out, largest, norm_f, norm_tau = kernel.step(
             (s.p, s.q, s.v, s.w),
             self._accel,
             self.dt,
@@ -199,8 +199,8 @@ class ParticleSimulation:
             self._slot_poses,
             self._obstacles,
         )
-        self.state = State(p=p, q=q, v=v, w=w)
-        self._accel = accel
+        self.state = State(p=out.p, q=out.q, v=out.v, w=out.w)
+        self._accel = (out.a, out.alpha)
         self._set_residuals(largest, norm_f, norm_tau)
 
     def set_rest_state(self, p: Array, q: Array) -> None:
