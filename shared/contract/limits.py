@@ -27,7 +27,8 @@ MAX_SAMPLES = 1_000_000
 MAX_REFERENCES = 256
 
 #: Most obstacles of a scene: every obstacle adds a column to the n × m collision test of each
-#: simulation step; 256 keep one step within a few milliseconds (50,000 blocked it for ~31 s).
+#: simulation step. With 256 the example (291 samples) took ~0.15 s to apply a scene and
+#: ~2.3 ms per step (0.8 ms without obstacles); 50,000 blocked the engine for ~31 s.
 MAX_OBSTACLES = 256
 
 #: Most joints of a robot state: real arms have 6–7, mobile manipulators with a torso ~20.
@@ -67,8 +68,8 @@ MAX_ARRAY_ENTRIES = MAX_SAMPLES
 MAX_CONTAINERS = 4096
 
 #: Most arrays and maps a message with samples may hold: one ``extras`` record per sample with
-#: one nested value each. At this limit a hostile payload costs ~2 s of CPU and ~0.2 GB before
-#: it is refused (documented in docs/reliability.md); an unlimited one cost 60 s and 3.8 GB.
+#: one nested value each. At this limit a 50 MB payload of nested empty arrays costs 2–6 s of
+#: CPU (two busy cores) and ~0.25 GB before it is refused; unlimited, it cost 60 s and 3.8 GB.
 MAX_SAMPLE_CONTAINERS = 2 * MAX_SAMPLES + MAX_CONTAINERS
 
 #: Deepest nesting of plain data (``extras`` values) [levels]: records are flat CSV columns;
