@@ -27,10 +27,10 @@ engine's name.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import secrets
 from collections.abc import Mapping
-from dataclasses import replace
 
 import numpy as np
 
@@ -41,18 +41,20 @@ DIGEST_TAG = b"pbd.trajectory_digest/1"
 PREFIX_CHARS = 12
 
 
-def _array_bytes(array: np.ndarray) -> bytes:
-    shape = ",".join(str(int(n)) for n in array.shape).encode()
-    raw = np.ascontiguousarray(array, dtype="<f8").tobytes()
-    return b"<" + shape + b">" + raw
+def _update(h: hashlib._Hash, array: np.ndarray) -> None:
+    h.update(b"<" + ",".join(str(int(n)) for n in array.shape).encode() + b">")
+    h.update(np.ascontiguousarray(array, dtype="<f8").data)  # its buffer: no copy
 
 
 def trajectory_digest(msg: AdaptedTrajectory) -> str:
     """The SHA-256 digest (64 hex characters) of ``msg``'s times, poses and gripper."""
     h = hashlib.sha256(DIGEST_TAG)
-    h.update(_array_bytes(msg.times))
-    h.update(_array_bytes(msg.poses))
-    h.update(b"-" if msg.gripper is None else _array_bytes(msg.gripper))
+    _update(h, msg.times)
+    _update(h, msg.poses)
+    if msg.gripper is None:
+        h.update(b"-")
+    else:
+        _update(h, msg.gripper)
     return h.hexdigest()
 
 
@@ -88,13 +90,25 @@ class LineageStamper:
         last = self._last
         if last is not None and last[0] == digest and last[1].converged == msg.converged:
             # The same trajectory again (a republication, a late joiner's query): same stamp.
-            return replace(msg, session=self.session, seq=last[1].seq, parent=last[1].parent)
+            return _stamped(msg, self.session, last[1].seq, last[1].parent)
         self.seq += 1
-        stamped = replace(msg, session=self.session, seq=self.seq, parent=self._parent)
+        stamped = _stamped(msg, self.session, self.seq, self._parent)
         self._last = (digest, stamped)
         if msg.converged:
             self._parent = digest
         return stamped
+
+
+def _stamped(
+    msg: AdaptedTrajectory, session: str, seq: int | None, parent: str | None
+) -> AdaptedTrajectory:
+    # A shallow copy with the stamp set: its arrays are read-only and already checked, and the
+    # stamp is valid by construction; dataclasses.replace would check every pose again
+    # (0.4 ms for 300 samples, 3 ms for 10,000, up to 30 times a second).
+    out = copy.copy(msg)
+    for name, value in (("session", session), ("seq", seq), ("parent", parent)):
+        object.__setattr__(out, name, value)
+    return out
 
 
 def lineage_gap(
