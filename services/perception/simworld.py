@@ -33,6 +33,7 @@ import numpy as np
 
 from shared.contract.messages import ReferenceEntry, SceneUpdate
 from shared.engine.pose import pose_compose, pose_inverse
+from shared.errors import PbdError
 from shared.perception.camera import CameraModel
 from shared.perception.detect import aruco_dictionary
 from shared.perception.errors import PerceptionError
@@ -44,7 +45,7 @@ from shared.perception.sources import Frame, FrameSource
 from shared.perception.yamlfile import read_yaml
 
 
-class UnknownObject(ValueError):
+class UnknownObject(PbdError, ValueError):
     """A placement names an object the marker map does not know."""
 
 

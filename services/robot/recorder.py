@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from shared.contract.messages import DemonstrationMsg, ReferenceEntry
 from shared.engine.pose import quat_angle
+from shared.errors import PbdError
 
 Array = NDArray[np.float64]
 
@@ -22,7 +23,7 @@ STILL_M = 1e-5  # [m] a tool closer than this to where it was has not moved
 STILL_RAD = 1e-4  # [rad] ... nor turned
 
 
-class TeachError(ValueError):
+class TeachError(PbdError, ValueError):
     """A recording cannot become a demonstration (too short); the text says why."""
 
 

@@ -44,6 +44,7 @@ import scipy.io
 from numpy.typing import ArrayLike, NDArray
 
 from shared.engine.model import Demonstration, Reference
+from shared.errors import PbdError
 
 Array = NDArray[np.float64]
 
@@ -65,7 +66,7 @@ OBJECT_ANGLE_TOLERANCE = np.deg2rad(1.0)
 OBJECT_ID = "object"
 
 
-class RailFormatError(ValueError):
+class RailFormatError(PbdError, ValueError):
     """A RAIL ``.mat`` file not in the documented layout; the message names file and field."""
 
 

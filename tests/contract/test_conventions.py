@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from services.demostore.store import StoreError
+from services.perception.simworld import UnknownObject
+from services.robot.recorder import TeachError
 from shared import conventions
 from shared.contract import DecodeError, InvalidMessage
 from shared.contract.fields import poses
@@ -18,6 +20,7 @@ from shared.conventions import QUAT_NORM_TOLERANCE, PoseError, check_pose
 from shared.engine.errors import EngineError, InvalidScene
 from shared.engine.model import Reference
 from shared.errors import PbdError
+from shared.evaluation.rail import RailFormatError
 from shared.formats import FormatError
 from shared.formats.values import Node
 from shared.perception.errors import PerceptionError
@@ -83,7 +86,7 @@ def test_extrinsics_raise_perception_errors_not_engine_errors() -> None:
 @pytest.mark.parametrize(
     "error",
     [EngineError, FormatError, PerceptionError, InvalidMessage, DecodeError, RobotError, StoreError,
-     PoseError, InvalidTrajectory],
+     PoseError, InvalidTrajectory, RailFormatError, TeachError, UnknownObject],
 )  # fmt: skip
 def test_every_package_roots_its_errors_in_pbd_error(error: type[Exception]) -> None:
     assert issubclass(error, PbdError)
