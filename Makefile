@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test test-hosts unit lint types bench eval lock clean up down logs replay certs
+.PHONY: help venv test soak test-hosts unit lint types bench eval lock clean up down logs replay certs
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -28,6 +28,10 @@ test: $(STAMP) lint types unit ## Lint, type-check and run the whole test suite
 
 unit: $(STAMP) ## Run the test suite only
 	$(BIN)/pytest
+
+# PBD_FUZZ_EXAMPLES: payloads per key of the property-based fuzzing (the default run uses fewer).
+soak: $(STAMP) ## The long fault and flood runs (~15 min): kills, store crashes, 1 kHz scenes, fuzzing
+	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
 test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable
 	$(BIN)/pytest tests/hosts -s

@@ -49,7 +49,7 @@ TICK_S = 0.05
 SETUP_ATTEMPTS = 5
 #: Longest wait for one setup command's answer [s]: its service is up (its token) but may be
 #: busy, e.g. compiling kernels on the first ``engine load`` of a cold start.
-SETUP_QUERY_TIMEOUT_S = 120.0
+SETUP_QUERY_TIMEOUT_S = 600.0
 #: How often the setup says which services it still waits for [s].
 SETUP_NAG_S = 30.0
 

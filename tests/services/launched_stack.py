@@ -1,0 +1,134 @@
+"""The stack as ``make up`` starts it (``python -m services.launcher`` on a free port, recordings
+in a temporary folder), and a watcher of its liveliness tokens, for the fault tests.
+
+Every wait has a deadline; whatever a failed test leaves running is killed.
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import threading
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import psutil
+import pytest
+import zenoh
+from service_procs import REPO, client_session, free_port, wait_until
+
+from shared.contract.topics import Topics
+
+UP_TIMEOUT_S = 240.0  # [s] five interpreters and a cold engine load (compiling) on 2 busy cores
+TOPICS = Topics()
+#: Every liveliness token of the launched stack (perception also declares ``simworld``).
+TOKENS = ("hub", "demostore", "engine", "perception", "simworld", "robot")
+
+
+@dataclass
+class Up:
+    """A running launcher, its endpoint, recordings folder and output lines."""
+
+    proc: subprocess.Popen[str]
+    endpoint: str
+    recordings: Path
+    lines: list[str] = field(default_factory=list)
+
+    def output(self) -> str:
+        return "".join(self.lines)
+
+    def pid(self, service: str) -> int:
+        """The pid of the running ``python -m services.<service>`` child."""
+        for child in psutil.Process(self.proc.pid).children(recursive=True):
+            try:
+                cmdline = child.cmdline()
+            except psutil.NoSuchProcess:
+                continue
+            if f"services.{service}" in cmdline and child.status() != psutil.STATUS_ZOMBIE:
+                return int(child.pid)
+        raise LookupError(f"no running {service}; launcher output:\n{self.output()[-3000:]}")
+
+    def wait(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
+        """:func:`wait_until`, failing with the tail of the launcher's output."""
+        try:
+            wait_until(condition, timeout_s, what)
+        except pytest.fail.Exception as exc:
+            pytest.fail(f"{exc}; launcher output:\n{self.output()[-4000:]}")
+
+    def kill(self, service: str) -> int:
+        """SIGKILL the service's process; returns the pid it had."""
+        pid = self.pid(service)
+        psutil.Process(pid).send_signal(signal.SIGKILL)
+        return pid
+
+
+@contextmanager
+def launched(recordings: Path, *extra: str) -> Iterator[Up]:
+    """Start the launcher and wait for its ``up:`` line; Ctrl-C it (and check it stops) after."""
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    proc = subprocess.Popen(
+        [
+            *(sys.executable, "-m", "services.launcher", "--endpoint", endpoint),
+            *("--recordings", str(recordings), *extra),
+        ],
+        cwd=REPO,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    up = Up(proc, endpoint, recordings)
+    assert proc.stdout is not None
+    stdout = proc.stdout
+    threading.Thread(target=lambda: up.lines.extend(stdout), daemon=True).start()
+    try:
+        wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
+        yield up
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(60.0) == 0, up.output()[-3000:]
+    finally:
+        if proc.poll() is None:
+            for child in psutil.Process(proc.pid).children(recursive=True):
+                child.kill()
+            proc.kill()
+            proc.wait(10.0)
+
+
+class Tokens:
+    """The liveliness tokens seen by a client session: which are alive, and since when."""
+
+    def __init__(self, session: zenoh.Session) -> None:
+        self._prefix = TOPICS.alive("x")[: -len("x")]
+        self._lock = threading.Lock()
+        self.since: dict[str, float] = {}  # name → monotonic time its token (re)appeared [s]
+        self._sub = session.liveliness().declare_subscriber(
+            TOPICS.alive_any(), self._on_sample, history=True
+        )
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        name = str(sample.key_expr).removeprefix(self._prefix)
+        with self._lock:
+            if sample.kind == zenoh.SampleKind.PUT:
+                self.since[name] = time.monotonic()
+            else:
+                self.since.pop(name, None)
+
+    def alive(self, *names: str) -> bool:
+        with self._lock:
+            return all(n in self.since for n in names)
+
+    def gone(self, name: str) -> bool:
+        with self._lock:
+            return name not in self.since
+
+
+@contextmanager
+def watching(up: Up) -> Iterator[tuple[zenoh.Session, Tokens]]:
+    """A client session of the stack's hub and its token watcher, every token alive."""
+    with client_session(up.endpoint) as session:
+        tokens = Tokens(session)
+        wait_until(lambda: tokens.alive(*TOKENS), 10.0, f"the tokens {TOKENS}")
+        yield session, tokens
