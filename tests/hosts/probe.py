@@ -2,7 +2,8 @@
 
 Run inside a host's namespace by the three-host test (it cannot open a session there itself):
 each ``robot/state`` prints ``{"t": <Unix time of arrival>, "kind": "state", "moving": …}`` and
-each ``robot/status`` ``{"t": …, "kind": "status", "motion": …, "watchdog": <count>}``, so the
+each ``robot/status`` ``{"t": …, "kind": "status", "motion": …, "watchdog": <count>,
+"lineage": <count>}`` (the robot's refusals of those kinds), so the
 test measures when the robot's messages stopped and came back. Stops on SIGTERM or SIGINT.
 """
 
@@ -40,8 +41,8 @@ def _on_state(sample: zenoh.Sample) -> None:
 
 def _on_status(sample: zenoh.Sample) -> None:
     status = decode(sample.payload.to_bytes(), RobotStatus)
-    watchdog = status.errors.get("watchdog", 0)
-    _emit({"t": time.time(), "kind": "status", "motion": status.motion, "watchdog": watchdog})
+    counts = {kind: status.errors.get(kind, 0) for kind in ("watchdog", "lineage")}
+    _emit({"t": time.time(), "kind": "status", "motion": status.motion, **counts})
 
 
 def main(endpoint: str, identity: Path | None) -> None:

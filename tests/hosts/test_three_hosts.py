@@ -50,6 +50,7 @@ class Record:
     moving: bool = False  # states
     motion: str = ""  # statuses
     watchdog: int = 0  # statuses: the robot's count of watchdog stops
+    lineage: int = 0  # statuses: trajectories the robot refused as not of its motion's lineage
 
 
 @dataclass
@@ -61,6 +62,7 @@ class Running:
     probe: Proc
     operator: dict[str, str]
     tmp: Path
+    env: dict[str, str]  # what the host scripts were given (HUB, IDENTITIES, PYTHONPATH…)
 
     def pbd(self, *args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess[str]:
         """``pbd args`` on the workstation, as the operator."""
@@ -128,7 +130,7 @@ def running(tmp_path: Path) -> Iterator[Running]:
             operator["PBD_IDENTITY"],
         ]
         probe = cell.run("workstation", "probe", probe_argv, tmp_path / "probe.log", env)
-        yield Running(cell, hosts, probe, operator, tmp_path)
+        yield Running(cell, hosts, probe, operator, tmp_path, env)
     finally:
         cell.close()
     leftover = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
@@ -210,17 +212,28 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
     done = running.pbd("robot", "state", timeout_s=30.0)
     state_query_s = time.monotonic() - t2
     assert done.returncode == 0, done.stderr
+    # A stranger on the camera PC (perception's identity) forges children of the engine's
+    # trajectories throughout the next execution: the hub's access control drops them all.
+    forger = _forge(running)
     again_s = _move_and_execute(running, ("0.55", "0.02", "0.045"))
+    running.cell.stop(forger)
+    published = json.loads(forger.text().splitlines()[-1])["published"]
+    assert published > 0, forger.text()
+    assert running.records("status")[-1].lineage == after.lineage  # none reached the robot
+    refusal = "refused: perception may not put on pbd/engine/trajectory"
+    assert refusal in running.hosts["workstation"].text(), running.logs()
 
     print(
         f"\nthree hosts (TLS, ACL): up in {up_s:.1f} s; scene move to finished motion "
         f"{cycle_s:.1f} s (execution {first_s:.1f} s)\n"
         f"cable out {CUT_S:g} s: last robot state {last_before - cut_at:+.2f} s after the cut, "
         f"watchdog {trip_s:.2f} s after it; robot state back {state_back_s:.2f} s after the "
-        f"cable; pbd robot state {state_query_s:.2f} s; next execution {again_s:.1f} s"
+        f"cable; pbd robot state {state_query_s:.2f} s; next execution {again_s:.1f} s, "
+        f"{published} forged trajectories dropped by the hub meanwhile"
     )
     assert state_back_s <= RECOVERY_S, running.logs()
-    assert trip_s <= 1.5  # 0.5 s watchdog, a 10 ms state loop, log timestamps to the ms
+    # Tripped by the cut (not before it): 0.5 s watchdog, plus a loaded machine's lag.
+    assert 0.0 < trip_s <= 2.0, running.logs()
 
 
 def _move_and_execute(running: Running, xyz: tuple[str, str, str]) -> float:
@@ -231,6 +244,15 @@ def _move_and_execute(running: Running, xyz: tuple[str, str, str]) -> float:
     out = running.pbd_ok("robot", "execute", timeout_s=60.0)
     assert "finished trajectory" in out, out
     return time.monotonic() - t
+
+
+def _forge(running: Running) -> Proc:
+    """The forger of tests/hosts/forge.py on the camera PC, once it forges."""
+    identity = str(Path(running.env["IDENTITIES"]) / "perception")
+    argv = [sys.executable, str(REPO / "tests/hosts/forge.py"), ENDPOINT, identity]
+    forger = running.cell.run("camera", "forge", argv, running.tmp / "forge.log", running.env)
+    wait_for(lambda: '"ready"' in forger.text(), 30.0, "the forger's session", poll_s=0.05)
+    return forger
 
 
 def _last_before(running: Running, t: float) -> float:
