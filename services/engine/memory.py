@@ -7,10 +7,12 @@ A small JSON file (``pbd.engine_state/1``), by default next to the run's recordi
      "demo": {"name": "pick_place", "version": 3},
      "scene": "<base64 of the SceneUpdate's msgpack>"}
 
-It is rewritten on every load and every applied scene, atomically (a temporary file in the
-same folder, then a rename), so a SIGKILL at any moment leaves the previous or the new file,
-never half of one. No fsync: the file must survive the process, not the machine, and a scene
-stream at camera rate would otherwise wait on the disk. The scene is kept in the wire format
+It is rewritten on every load and for the newest applied scene at most every
+:data:`WRITE_PERIOD_S` (a write costs ~1–2 ms, and a flood of scenes must not spend the worker on
+the disk; the worker calls :meth:`EngineMemory.flush` every turn, so the newest scene is written
+at most that late). Each write is atomic (a temporary file in the same folder, then a rename),
+so a SIGKILL at any moment leaves the previous or the new file, never half of one. No fsync: the
+file must survive the process, not the machine. The scene is kept in the wire format
 (the codec validates it again on reading), so the file needs no format of its own.
 """
 
@@ -21,6 +23,8 @@ import binascii
 import json
 import logging
 import os
+import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +38,8 @@ log = logging.getLogger("services.engine.memory")
 FORMAT = "pbd.engine_state/1"
 #: The file's name in the run folder.
 FILE_NAME = "engine-state.json"
+#: Shortest time between two writes of an applied scene [s] (a load is written at once).
+WRITE_PERIOD_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -47,9 +53,14 @@ class Remembered:
 class EngineMemory:
     """The engine's state file at ``path``; None: remember nothing (every method a no-op)."""
 
-    def __init__(self, path: Path | None) -> None:
+    def __init__(self, path: Path | None, period_s: float = WRITE_PERIOD_S) -> None:
         self.path = path
+        self.period_s = period_s
         self._demo: DemoRef | None = None
+        self._scene: SceneUpdate | None = None  # the newest applied scene
+        self._pending = False  # applied but not written yet
+        self._written_at = -float("inf")  # [s, monotonic]
+        self._lock = threading.Lock()  # the worker and the control worker both write
         self._throttle = Throttle(log)  # a full disk fails every write: say so once a while
 
     def recall(self) -> Remembered | None:
@@ -67,22 +78,35 @@ class EngineMemory:
         except (OSError, ValueError, KeyError, TypeError, DecodeError, binascii.Error) as exc:
             log.warning("%s: cannot resume from it (%s); starting idle", self.path, exc)
             return None
-        self._demo = ref
         return Remembered(ref, scene)
 
     def loaded(self, demo: DemoRef) -> None:
-        """``demo`` was loaded: remember it, with no scene yet."""
-        self._demo = demo
-        self._write(None)
+        """``demo`` was loaded: remember it at once, with no scene yet."""
+        with self._lock:
+            self._demo, self._scene = demo, None
+            self._write()
 
     def applied(self, scene: SceneUpdate) -> None:
-        """``scene`` was applied to the loaded demonstration: remember it."""
-        if self._demo is not None:
-            self._write(scene)
+        """``scene`` was applied to the loaded demonstration: remember it (now, or by a
+        :meth:`flush` within :data:`WRITE_PERIOD_S`)."""
+        with self._lock:
+            if self._demo is not None:
+                self._scene, self._pending = scene, True
+        self.flush()
 
-    def _write(self, scene: SceneUpdate | None) -> None:
+    def flush(self, force: bool = False) -> None:
+        """Write the newest applied scene if one waits and the period passed (or ``force``)."""
+        with self._lock:
+            if self._pending and (force or time.monotonic() - self._written_at >= self.period_s):
+                self._write()
+
+    def _write(self) -> None:
+        """Write the file (call with the lock held)."""
+        self._pending = False
+        self._written_at = time.monotonic()
         if self.path is None or self._demo is None:
             return
+        scene = self._scene
         data = {
             "format": FORMAT,
             "demo": {"name": self._demo.name, "version": self._demo.version},
@@ -90,7 +114,8 @@ class EngineMemory:
         }
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not self.path.parent.is_dir():
+                self.path.parent.mkdir(parents=True, exist_ok=True)
             tmp.write_text(json.dumps(data), encoding="utf-8")
             os.replace(tmp, self.path)  # atomic: readers see the old file or the new one
         except OSError as exc:  # a full disk must not stop the engine: it only forgets

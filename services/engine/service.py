@@ -36,6 +36,7 @@ from shared.contract.messages import DemonstrationMsg, RobotState, SceneUpdate
 from shared.contract.session import RemoteError, ServiceUnavailable, query
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
+from shared.engine.simulation import prepare_kernels
 from shared.service.callbacks import contained
 from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
 from shared.service.runtime import run_client
@@ -145,6 +146,7 @@ class EngineService:
             self._controller.join(0.5)
         with self.lock:  # the control worker may still be finishing a load
             self.recording.close()
+        self.memory.flush(force=True)
 
     # -- callbacks (Zenoh threads: return quickly) -------------------------------------------
 
@@ -193,6 +195,7 @@ class EngineService:
             try:
                 self._take_robot_state()  # first: a scene taken below starts from the newest pose
                 self._take_scene()
+                self.memory.flush()  # the newest applied scene, at most WRITE_PERIOD_S late
                 with self.lock:
                     if self.core.needs_work:
                         self._advance()
@@ -384,6 +387,11 @@ class EngineService:
 def run(config: EngineConfig, stop: threading.Event) -> None:
     """Serve the engine over Zenoh until ``stop`` is set."""
     core = EngineCore(config.params, config.mode, config.workspace)
+    # Before readiness: the first run on a machine compiles the kernels (seconds), every later
+    # one loads them from the disk cache; either way the first load compiles nothing.
+    started = time.perf_counter()
+    if prepare_kernels(config.params):
+        log.info("compiled kernels ready in %.1f s", time.perf_counter() - started)
 
     def build(session: zenoh.Session) -> EngineService:
         recording = EngineRecording.open(
