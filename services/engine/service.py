@@ -36,7 +36,6 @@ from shared.contract.messages import DemonstrationMsg, RobotState, SceneUpdate
 from shared.contract.session import RemoteError, ServiceUnavailable, query
 from shared.contract.topics import Topics
 from shared.engine.errors import EngineError
-from shared.engine.simulation import prepare_kernels
 from shared.service.callbacks import contained
 from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
 from shared.service.runtime import run_client
@@ -387,11 +386,6 @@ class EngineService:
 def run(config: EngineConfig, stop: threading.Event) -> None:
     """Serve the engine over Zenoh until ``stop`` is set."""
     core = EngineCore(config.params, config.mode, config.workspace)
-    # Before readiness: the first run on a machine compiles the kernels (seconds), every later
-    # one loads them from the disk cache; either way the first load compiles nothing.
-    started = time.perf_counter()
-    if prepare_kernels(config.params):
-        log.info("compiled kernels ready in %.1f s", time.perf_counter() - started)
 
     def build(session: zenoh.Session) -> EngineService:
         recording = EngineRecording.open(
