@@ -4,14 +4,16 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
+from shared.contract.session import RUST_LOG_DEFAULT
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.security.identity import SecurityError
 from shared.service.lifecycle import configure_logging
 from shared.service.runtime import serve
 
-from .hub import HubConfig, HubRefused, log, run
+from .hub import HubConfig, HubRefused, audit_log_filter, log, run
 
 
 def parse_args(argv: list[str] | None = None) -> HubConfig:
@@ -42,6 +44,12 @@ def parse_args(argv: list[str] | None = None) -> HubConfig:
         action="store_true",
         help="allow plain TCP beyond loopback: anyone on the network can then move the arm",
     )
+    parser.add_argument(
+        "--no-audit",
+        dest="audit",
+        action="store_false",
+        help="with --identity: do not log the refusals of the access control",
+    )
     parser.add_argument("--log-level", default="INFO", help="DEBUG, INFO, WARNING…")
     args = parser.parse_args(argv)
     configure_logging(args.log_level)
@@ -51,12 +59,17 @@ def parse_args(argv: list[str] | None = None) -> HubConfig:
         prefix=args.prefix,
         identity=args.identity,
         insecure=args.insecure,
+        audit=args.audit,
     )
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the hub until SIGINT or SIGTERM; returns the exit status."""
-    return serve("hub", parse_args(argv), run, log, refused=(HubRefused, SecurityError))
+    config = parse_args(argv)
+    if config.identity is not None and config.audit:
+        # Read by Zenoh's logger when serve() starts it.
+        os.environ["RUST_LOG"] = audit_log_filter(os.environ.get("RUST_LOG", RUST_LOG_DEFAULT))
+    return serve("hub", config, run, log, refused=(HubRefused, SecurityError))
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import logging
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +25,8 @@ import zenoh
 
 from shared.contract.session import load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
+from shared.security.audit import ACL_TARGET, RefusalAudit
+from shared.security.capture import capture_stdout
 from shared.security.exposure import exposed_plain
 from shared.security.profiles import retarget_prefix
 
@@ -47,6 +50,9 @@ class HubConfig:
         identity: the hub's identity directory (``pbd secure init``): TLS, mutual
             authentication and access control; None: plain TCP.
         insecure: listen beyond loopback without TLS all the same (a warning at every start).
+        audit: with an identity, log each refusal of the access control once, with the
+            identity refused (costs a TRACE line of Zenoh's per routed message, measured in
+            docs/security.md).
     """
 
     listen: tuple[str, ...] = ()
@@ -54,6 +60,7 @@ class HubConfig:
     prefix: str = DEFAULT_PREFIX
     identity: Path | None = None
     insecure: bool = False
+    audit: bool = True
 
 
 def hub_zenoh_config(config: HubConfig) -> zenoh.Config:
@@ -77,22 +84,51 @@ def hub_zenoh_config(config: HubConfig) -> zenoh.Config:
     return zconf
 
 
-def _on_link(event: zenoh.LinkEvent) -> None:
-    link = event.link
-    what = "opened" if event.kind == zenoh.SampleKind.PUT else "closed"
-    who = link.auth_identifier or "no identity"
-    log.info("session %s: %s (zid %s, %s)", what, who, link.zid, link.dst)
+def _link_logger(audit: RefusalAudit | None) -> Callable[[zenoh.LinkEvent], None]:
+    def on_link(event: zenoh.LinkEvent) -> None:
+        link = event.link
+        what = "opened" if event.kind == zenoh.SampleKind.PUT else "closed"
+        who = link.auth_identifier or "no identity"
+        if audit is not None and link.auth_identifier:
+            audit.know(str(link.zid), link.auth_identifier)
+        log.info("session %s: %s (zid %s, %s)", what, who, link.zid, link.dst)
+
+    return on_link
+
+
+def audit_refusals() -> RefusalAudit:
+    """Log each refusal of the access control once (shared/security/audit.py): Zenoh's log
+    comes through a pipe; call before the session opens. RUST_LOG must enable
+    :data:`ACL_TARGET` at TRACE (``main`` does, see :func:`audit_log_filter`)."""
+    audit = RefusalAudit()
+
+    def keep(line: str) -> bool:
+        if not audit.is_acl_trace(line):
+            return False
+        refusal = audit.feed(line)
+        if refusal is not None:
+            log.warning("%s", refusal.line())
+        return True
+
+    capture_stdout(keep)
+    return audit
+
+
+def audit_log_filter(rust_log: str) -> str:
+    """``rust_log`` with the access control's decisions at TRACE (the audit reads them)."""
+    return f"{rust_log},{ACL_TARGET}=trace"
 
 
 def run(config: HubConfig, stop: threading.Event) -> None:
     """Route until ``stop`` is set, then close the session (undeclaring the token)."""
     zconf = hub_zenoh_config(config)
+    audit = audit_refusals() if config.identity is not None and config.audit else None
     token_key = Topics(config.prefix).alive("hub")
     # The listener is undeclared before the session closes: a live callback would hang the exit.
     with (
         zenoh.open(zconf) as session,
         session.liveliness().declare_token(token_key),
-        session.info.declare_link_events_listener(_on_link),
+        session.info.declare_link_events_listener(_link_logger(audit)),
     ):
         log.info(
             "hub ready: zid %s, listening on %s%s",

@@ -62,11 +62,20 @@ def secure_hub(
         service.stop()
 
 
-def _publish_when_heard(session: zenoh.Session, key: str, payload: bytes) -> None:
-    """Put ``payload`` on ``key`` once a subscriber is routed to it (else it would be lost)."""
+def _publish_when_heard(session: zenoh.Session, key: str, payload: bytes, times: int = 1) -> None:
+    """Put ``payload`` on ``key`` ``times`` times once a subscriber is routed to it (before,
+    it would be lost)."""
     with session.declare_publisher(key) as pub:
         wait_until(lambda: has_subscribers(pub), START_TIMEOUT_S, f"a subscriber of {key}")
-        pub.put(payload)
+        for _ in range(times):
+            pub.put(payload)
+
+
+def assert_refused_once(hub: Service, identity: str, action: str, key: str) -> None:
+    """The hub's log says once that ``identity`` was refused ``action`` on ``key``."""
+    line = f"refused: {identity} may not {action} on {key} "
+    wait_until(lambda: line in hub.log_text(), START_TIMEOUT_S, f"the hub to log {line!r}")
+    assert hub.log_text().count(line) == 1, hub.log_text()
 
 
 def _refused_put(
@@ -83,7 +92,7 @@ def _refused_put(
     ):
         for role in forgers:
             with session_as(ids[role], endpoint) as forger:
-                _publish_when_heard(forger, key, f"forged by {role}".encode())
+                _publish_when_heard(forger, key, f"forged by {role}".encode(), times=3)
         with session_as(ids["perception"], endpoint) as camera:
             _publish_when_heard(camera, sentinel, b"flush")
         flushed.wait_for(b"flush")
@@ -121,6 +130,8 @@ def test_only_the_engine_publishes_trajectories(
         ids, tls_endpoint, TOPICS.adapted_trajectory(), "engine", ["perception", "operator"]
     )
     assert got == [b"from engine"]
+    for role in ("perception", "operator"):
+        assert_refused_once(secure_hub, role, "put", TOPICS.adapted_trajectory())
 
 
 def test_only_the_operator_commands_the_robot(
@@ -130,6 +141,8 @@ def test_only_the_operator_commands_the_robot(
         ids, tls_endpoint, TOPICS.robot_command(), "operator", ["perception", "engine"]
     )
     assert got == [b"from operator"]
+    for role in ("perception", "engine"):
+        assert_refused_once(secure_hub, role, "put", TOPICS.robot_command())
 
 
 def test_only_perception_and_the_operator_update_the_scene(
@@ -180,6 +193,9 @@ def test_liveliness_tokens_only_by_their_own_service(
                 if reply.ok is not None
             }
     assert alive == {TOPICS.alive("perception"), TOPICS.alive("hub")}
+    assert_refused_once(
+        secure_hub, "perception", "declare a liveliness token", TOPICS.alive("engine")
+    )
 
 
 def _demo(name: str, n: int = 50) -> DemonstrationMsg:
@@ -227,6 +243,8 @@ def test_only_the_operator_writes_and_deletes_in_the_store_and_the_engine_reads(
         assert got.version == 1
         catalog = request(operator, TOPICS.demostore("list"), None, DemoCatalog)
         assert [(d.name, d.latest_version) for d in catalog.demos] == [("pour", 1)]
+    assert_refused_once(secure_hub, "perception", "query", TOPICS.demostore("delete"))
+    assert_refused_once(secure_hub, "engine", "query", TOPICS.demostore("put"))
     assert "refused" not in store.log_text()
 
 

@@ -1,0 +1,135 @@
+"""Refusals of the hub's access control, each logged once with the identity refused.
+
+Zenoh 1.10 drops what the access control denies without a word above TRACE level, and its
+TRACE lines mix real decisions with decisions it precomputes for every kind of message when it
+first sees a key expression. The secure hub therefore turns TRACE on for the access-control
+module only, reads Zenoh's log from a pipe, and keeps of it the decisions that were taken for a
+message that really arrived:
+
+- ``<zid> on ...CertCommonName(<cn>)... is unauthorized to <Action> (ingress) on <key>`` not
+  inside a precomputation (those follow ``caching permissions for `<key>```` on the same
+  thread);
+- ``Using cached result: <zid> is unauthorized to <Action> (ingress) on <key>`` (the zid is
+  then named by the hub's own session log: :meth:`RefusalAudit.know`).
+
+Each (identity, action, key) is logged once; everything else of Zenoh's log that is not an
+access-control TRACE line passes through unchanged. Egress denials are not refusals of a
+sender (egress only decides what a client receives, and the hub's rules let everything out).
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+from dataclasses import dataclass
+
+#: Most distinct refusals logged: a client sending to ever new keys must not flood the log.
+MAX_LOGGED = 1000
+
+#: Zenoh's module whose TRACE lines carry the decisions.
+ACL_TARGET = "zenoh::net::routing::interceptor::access_control"
+
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
+_THREAD = re.compile(r"ThreadId\((\d+)\)")
+_CACHING = re.compile(r"ACL \(ingress\): caching permissions for `([^`]*)`")
+_DECISION = re.compile(
+    r"(?P<cached>Using cached result: )?(?P<zid>[0-9a-f]+)(?: on (?P<subject>\S+))? "
+    r"is (?P<verdict>un)?authorized to (?P<action>.+?) \((?P<flow>ingress|egress)\) "
+    r"on (?P<key>\S+)$"
+)
+_CN = re.compile(r"CertCommonName\(([^)]*)\)")
+
+
+#: What a client tried, in words, by the end of Zenoh's action name (longest first).
+_ACTIONS = (
+    ("Liveliness Subscriber", "declare a liveliness subscriber"),
+    ("Liveliness Token", "declare a liveliness token"),
+    ("Liveliness Query", "query liveliness"),
+    ("Subscriber", "declare a subscriber"),
+    ("Queryable", "declare a queryable"),
+    ("Put", "put"),
+    ("Delete", "delete"),
+    ("Query", "query"),
+    ("Reply", "reply"),
+)
+
+
+def action_words(action: str) -> str:
+    """``"declare a liveliness token"`` for Zenoh's ``"Declare/Undeclare Liveliness Token"``."""
+    for end, words in _ACTIONS:
+        if action.endswith(end):
+            return words
+    return action.lower()
+
+
+@dataclass(frozen=True)
+class Refusal:
+    """One denied message: who (common name, or the zid when unknown), what, where."""
+
+    identity: str
+    zid: str
+    action: str
+    key: str
+
+    def line(self) -> str:
+        """The log line (without the logger's prefix)."""
+        return (
+            f"refused: {self.identity} may not {self.action} on {self.key} "
+            f"(zid {self.zid}; logged once per identity, action and key)"
+        )
+
+
+class RefusalAudit:
+    """Turns Zenoh's access-control log lines into first-time :class:`Refusal` s."""
+
+    def __init__(self) -> None:
+        self._names: dict[str, str] = {}  # zid → common name, from the hub's session log
+        self._caching: dict[str, str] = {}  # thread → key of the precomputation under way
+        self._seen: set[tuple[str, str, str]] = set()
+        self._lock = threading.Lock()
+
+    def know(self, zid: str, identity: str) -> None:
+        """Name the session ``zid`` (the hub's link events know every session's identity)."""
+        with self._lock:
+            self._names[zid] = identity
+
+    def is_acl_trace(self, line: str) -> bool:
+        """Whether ``line`` (colours and all) is one of the access control's TRACE lines."""
+        return ACL_TARGET in line and "TRACE" in _ANSI.sub("", line)
+
+    def feed(self, raw: str) -> Refusal | None:
+        """The refusal ``raw`` reports for the first time, if any."""
+        line = _ANSI.sub("", raw).rstrip()
+        if ACL_TARGET not in line or " TRACE " not in line:
+            return None
+        thread = _THREAD.search(line)
+        where = thread.group(1) if thread else ""
+        text = line.split(f"{ACL_TARGET}: ", 1)[-1]
+        with self._lock:
+            caching = _CACHING.search(text)
+            if caching:
+                self._caching[where] = caching.group(1)
+                return None
+            decision = _DECISION.match(text)
+            if decision is None:
+                self._caching.pop(where, None)
+                return None
+            in_block = not decision["cached"] and self._caching.get(where) == decision["key"]
+            if not in_block:
+                self._caching.pop(where, None)
+            if in_block or not decision["verdict"] or decision["flow"] != "ingress":
+                return None
+            return self._first(decision)
+
+    def _first(self, decision: re.Match[str]) -> Refusal | None:
+        zid = decision["zid"]
+        cn = _CN.search(decision["subject"] or "")
+        identity = cn.group(1) if cn else self._names.get(zid, "an unknown identity")
+        refusal = Refusal(identity, zid, action_words(decision["action"]), decision["key"])
+        key = (identity, refusal.action, refusal.key)
+        if key in self._seen or len(self._seen) > MAX_LOGGED:
+            return None
+        self._seen.add(key)
+        if len(self._seen) > MAX_LOGGED:  # one last line says that the log stops here
+            return Refusal(identity, zid, "anything more: not logged", f"after {MAX_LOGGED}")
+        return refusal
