@@ -7,6 +7,7 @@ Every wait has a deadline; whatever a failed test leaves running is killed.
 from __future__ import annotations
 
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -21,6 +22,10 @@ import pytest
 import zenoh
 from service_procs import REPO, client_session, free_port, wait_until
 
+from shared.contract.demostore_api import DemoCatalog
+from shared.contract.messages import EngineStatus, SceneUpdate
+from shared.contract.robot_api import RobotStatus
+from shared.contract.session import ServiceError, request
 from shared.contract.topics import Topics
 
 UP_TIMEOUT_S = 240.0  # [s] five interpreters and a cold engine load (compiling) on 2 busy cores
@@ -130,5 +135,43 @@ def watching(up: Up) -> Iterator[tuple[zenoh.Session, Tokens]]:
     """A client session of the stack's hub and its token watcher, every token alive."""
     with client_session(up.endpoint) as session:
         tokens = Tokens(session)
-        wait_until(lambda: tokens.alive(*TOKENS), 10.0, f"the tokens {TOKENS}")
+        up.wait(lambda: tokens.alive(*TOKENS), 60.0, f"the tokens {TOKENS}")
         yield session, tokens
+
+
+SERVICES = ("demostore", "engine", "perception", "robot")
+BACK_S = 3.0  # [s] from the SIGKILL to the restarted service's token
+HUB_CLIENTS_BACK_S = 2.0  # [s] from the restarted hub's open port to every client's token
+PBD = str(Path(sys.executable).with_name("pbd"))
+
+#: A query each service answers, to check that it works.
+PROBES: dict[str, Callable[[zenoh.Session], object]] = {
+    "demostore": lambda s: request(s, TOPICS.demostore("list"), None, DemoCatalog, 5.0),
+    "engine": lambda s: request(s, TOPICS.engine_status(), None, EngineStatus, 5.0),
+    "perception": lambda s: request(s, TOPICS.sim_world(), None, SceneUpdate, 5.0),
+    "robot": lambda s: request(s, TOPICS.robot_status(), None, RobotStatus, 5.0),
+}
+
+
+def tokens_of(service: str) -> tuple[str, ...]:
+    """The liveliness tokens a service declares (perception also answers the simulated world)."""
+    return ("perception", "simworld") if service == "perception" else (service,)
+
+
+def answering(session: zenoh.Session, service: str) -> bool:
+    """Whether ``service`` answers its probe query now."""
+    try:
+        PROBES[service](session)
+    except ServiceError:
+        return False
+    return True
+
+
+def port_open(endpoint: str) -> bool:
+    """Whether the hub's TCP port accepts connections."""
+    host, _, port = endpoint.removeprefix("tcp/").rpartition(":")
+    try:
+        socket.create_connection((host, int(port)), timeout=0.2).close()
+    except OSError:
+        return False
+    return True
