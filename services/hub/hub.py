@@ -103,7 +103,7 @@ def audit_refusals() -> RefusalAudit:
     audit = RefusalAudit()
 
     def keep(line: str) -> bool:
-        if not audit.is_acl_trace(line):
+        if not audit.is_acl_detail(line):
             return False
         refusal = audit.feed(line)
         if refusal is not None:

@@ -93,9 +93,11 @@ class RefusalAudit:
         with self._lock:
             self._names[zid] = identity
 
-    def is_acl_trace(self, line: str) -> bool:
-        """Whether ``line`` (colours and all) is one of the access control's TRACE lines."""
-        return ACL_TARGET in line and "TRACE" in _ANSI.sub("", line)
+    def is_acl_detail(self, line: str) -> bool:
+        """Whether ``line`` (colours and all) is one of the access control's TRACE or DEBUG
+        lines: the audit's input, not for the hub's log."""
+        plain = _ANSI.sub("", line)
+        return ACL_TARGET in plain and (" TRACE " in plain or " DEBUG " in plain)
 
     def feed(self, raw: str) -> Refusal | None:
         """The refusal ``raw`` reports for the first time, if any."""

@@ -49,7 +49,7 @@ def test_a_cached_refusal_is_named_by_the_session_log_and_egress_is_not_a_refusa
     assert refusal.action == "declare a liveliness token"
     assert audit.feed(line(decision("unauthorized", "Put", "pbd/a", flow="egress"))) is None
     assert audit.feed("2026 INFO services.hub: session opened\n") is None
-    assert not audit.is_acl_trace("2026 INFO services.hub: session opened\n")
+    assert not audit.is_acl_detail("2026 INFO services.hub: session opened\n")
 
 
 def test_the_log_of_refusals_is_bounded() -> None:
