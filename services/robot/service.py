@@ -135,7 +135,11 @@ class RobotService:
         except Refused:
             return  # counted and logged
         with self.lock:
+            before = sum(self.core.errors.values())
             job = self.core.on_command(cmd, time.monotonic())
+            refused = self.core.error if sum(self.core.errors.values()) > before else None
+        if refused is not None:  # a motion resting on a lost reference, say (lost.py)
+            self._throttle.warn("command", refused)
         if cmd.action == "stop":
             self.driver.stop()
             log.info("stop (command %d)", cmd.seq)
