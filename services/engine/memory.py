@@ -85,6 +85,9 @@ class EngineMemory:
         with self._lock:
             self._demo, self._scene = demo, None
             self._write()
+            # The first scene after a load is written at once (a resumption's, say): the
+            # worker may then spend seconds in its first steps before it flushes again.
+            self._written_at = -float("inf")
 
     def applied(self, scene: SceneUpdate) -> None:
         """``scene`` was applied to the loaded demonstration: remember it (now, or by a

@@ -72,9 +72,10 @@ class Up:
 
 
 @contextmanager
-def launched(recordings: Path, *extra: str) -> Iterator[Up]:
-    """Start the launcher and wait for its ``up:`` line; Ctrl-C it (and check it stops) after."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
+def launched(recordings: Path, *extra: str, scheme: str = "tcp") -> Iterator[Up]:
+    """Start the launcher and wait for its ``up:`` line; Ctrl-C it (and check it stops) after.
+    ``scheme`` is the hub endpoint's protocol (``tls`` with ``--identities``)."""
+    endpoint = f"{scheme}/127.0.0.1:{free_port()}"
     proc = subprocess.Popen(
         [
             *(sys.executable, "-m", "services.launcher", "--endpoint", endpoint),

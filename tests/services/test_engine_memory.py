@@ -26,11 +26,12 @@ def test_a_load_and_the_newest_scene_are_read_back(tmp_path: Path) -> None:
     memory = EngineMemory(path, period_s=3600.0)  # no second write within the test by time
     assert memory.recall() is None  # no file yet
     memory.loaded(DemoRef("pick_place", 3))  # written at once
-    memory.applied(scene(1))  # within the period: pending
-    memory.applied(scene(2, x=0.6))  # the newest wins
+    memory.applied(scene(1))  # the first scene after a load: at once too
+    memory.applied(scene(2, x=0.6))  # within the period: pending
     first = EngineMemory(path).recall()
-    assert first is not None and first.demo.name == "pick_place" and first.scene is None
-    memory.flush(force=True)
+    assert first is not None and first.demo.name == "pick_place"
+    assert first.scene is not None and first.scene.seq == 1
+    memory.flush(force=True)  # the newest wins
     again = EngineMemory(path).recall()
     assert again is not None and again.demo == DemoRef("pick_place", 3)
     assert again.scene is not None and again.scene.seq == 2
