@@ -23,7 +23,7 @@ from shared.contract.fields import Array
 from shared.contract.lineage import short, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
-from shared.contract.session import has_subscribers, request
+from shared.contract.session import ServiceUnavailable, has_subscribers, request
 from shared.contract.topics import Topics
 
 from . import hub
@@ -178,6 +178,10 @@ def _execute(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -
     except KeyboardInterrupt:
         send("stop")
         raise
+    except ServiceUnavailable as exc:  # the link to the robot is gone (or the robot is)
+        send("stop")  # in case only its answers are lost; without renewals it stops anyway
+        error(f"robot: lost ({exc}); the arm stops within its watchdog of the last command")
+        return 1
     if status.errors.get("lineage", 0) > foreign:
         count = status.errors["lineage"] - foreign
         print(f"robot: refused {count} trajectory message(s) not of this trajectory's lineage")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -41,6 +42,36 @@ def unavailable() -> str | None:
     return None
 
 
+def sweep() -> list[str]:
+    """Remove the namespaces (and their processes) of earlier runs whose test process is gone
+    (killed before its teardown); the names removed."""
+    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    removed = []
+    for line in listed.splitlines():
+        found = re.fullmatch(rf"pbd(\d+)-({'|'.join(HOSTS)})", line.split(" ")[0])
+        if found is None or _alive(int(found.group(1))):
+            continue
+        pids = subprocess.run(
+            ["ip", "netns", "pids", found.group(0)], capture_output=True, text=True
+        )
+        for pid in pids.stdout.split():
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(int(pid), signal.SIGKILL)
+        subprocess.run(["ip", "netns", "del", found.group(0)], capture_output=True)
+        removed.append(found.group(0))
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _ip(*args: str) -> None:
     done = subprocess.run(["ip", *args], capture_output=True, text=True)
     if done.returncode != 0:
@@ -63,7 +94,7 @@ class Proc:
 class Cell:
     """The namespaces of one test run; :meth:`close` always removes all of it."""
 
-    tag: str  # unique per run: namespace names are pbd<tag>-<host>
+    tag: str  # the test process's pid: namespace names are pbd<pid>-<host> (see sweep)
     procs: list[Proc] = field(default_factory=list)
     made: list[str] = field(default_factory=list)
 

@@ -1,7 +1,8 @@
 """``python tests/hosts/probe.py ENDPOINT [IDENTITY]``: the robot's traffic, one JSON line each.
 
 Run inside a host's namespace by the three-host test (it cannot open a session there itself):
-each ``robot/state`` prints ``{"t": <Unix time of arrival>, "kind": "state", "moving": …}`` and
+each ``robot/state`` prints ``{"t": <Unix time of arrival>, "source": <its source_time>, "kind":
+"state", "moving": …}`` and
 each ``robot/status`` ``{"t": …, "kind": "status", "motion": …, "watchdog": <count>,
 "lineage": <count>}`` (the robot's refusals of those kinds), so the
 test measures when the robot's messages stopped and came back. Stops on SIGTERM or SIGINT.
@@ -36,13 +37,14 @@ def _emit(record: dict[str, object]) -> None:
 
 def _on_state(sample: zenoh.Sample) -> None:
     state = decode(sample.payload.to_bytes(), RobotState)
-    _emit({"t": time.time(), "kind": "state", "moving": state.moving})
+    _emit({"t": time.time(), "source": state.source_time, "kind": "state", "moving": state.moving})
 
 
 def _on_status(sample: zenoh.Sample) -> None:
     status = decode(sample.payload.to_bytes(), RobotStatus)
     counts = {kind: status.errors.get(kind, 0) for kind in ("watchdog", "lineage")}
-    _emit({"t": time.time(), "kind": "status", "motion": status.motion, **counts})
+    record = {"t": time.time(), "source": status.source_time, "kind": "status"}
+    _emit({**record, "motion": status.motion, **counts})
 
 
 def main(endpoint: str, identity: Path | None) -> None:

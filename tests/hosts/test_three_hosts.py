@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from netns import Cell, Proc, unavailable
+from netns import Cell, Proc, sweep, unavailable
 
 from shared.security.init import init_identities
 
@@ -31,7 +31,9 @@ REPO = Path(__file__).resolve().parents[2]
 PBD = str(Path(sys.executable).with_name("pbd"))
 HUB = Cell.address("workstation")
 ENDPOINT = f"tls/{HUB}:7447"
-UP_TIMEOUT_S = 90.0  # [s] six interpreters starting on a loaded two-core machine
+# [s] six interpreters starting on a loaded two-core machine, and the engine compiling its
+# kernels when their cache is cold (a fresh clone, or fast.py changed: 89 s measured here)
+UP_TIMEOUT_S = 180.0
 LOAD_TIMEOUT_S = 150.0  # [s] the engine's first load compiles its kernels
 CUT_S = 5.0  # [s] how long the robot PC's cable stays out
 RECOVERY_S = 3.0  # [s] the system works again within this of the cable's return
@@ -47,6 +49,7 @@ class Record:
 
     t: float  # [s] Unix time of arrival
     kind: str  # "state", "status" or "ready"
+    source: float = 0.0  # [s] the message's source_time (the robot's clock: the same machine)
     moving: bool = False  # states
     motion: str = ""  # statuses
     watchdog: int = 0  # statuses: the robot's count of watchdog stops
@@ -77,18 +80,26 @@ class Running:
         return "\n".join(f"== {p.name}\n{p.text()[-3000:]}" for p in (*self.hosts.values(),))
 
     def records(self, kind: str, after: float = 0.0) -> list[Record]:
-        """The probe's records of ``kind`` so far, received after Unix time ``after`` [s]."""
+        """The probe's records of ``kind`` so far, of messages sent after Unix time ``after``
+        [s] (messages sent earlier and delivered late, after an outage, are left out)."""
         lines = self.probe.text().splitlines()
         found = (Record(**json.loads(line)) for line in lines if line.endswith("}"))
-        return [r for r in found if r.kind == kind and r.t > after]
+        return [r for r in found if r.kind == kind and r.source > after]
 
 
-def wait_for(condition: Callable[[], bool], timeout_s: float, what: str, poll_s: float) -> float:
-    """Poll ``condition`` until it holds; the monotonic time it did. Fails after ``timeout_s``."""
+def wait_for(
+    condition: Callable[[], bool],
+    timeout_s: float,
+    what: str,
+    poll_s: float,
+    logs: Callable[[], str] = str,
+) -> float:
+    """Poll ``condition`` until it holds; the monotonic time it did. Fails after ``timeout_s``
+    [s] with ``logs()``."""
     deadline = time.monotonic() + timeout_s
     while not condition():
         if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout_s} s waiting for {what}")
+            pytest.fail(f"timed out after {timeout_s} s waiting for {what}\n{logs()}")
         time.sleep(poll_s)  # the poll interval of this deadline-bounded wait
     return time.monotonic()
 
@@ -97,7 +108,8 @@ def wait_for(condition: Callable[[], bool], timeout_s: float, what: str, poll_s:
 def running(tmp_path: Path) -> Iterator[Running]:
     ids = tmp_path / "identities"
     init_identities(ids, hub_names=[HUB])
-    cell = Cell(f"{os.getpid() % 100000}")
+    sweep()  # what a killed earlier run could not remove
+    cell = Cell(str(os.getpid()))
     try:
         cell.build()
         env = {
@@ -145,7 +157,8 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
         return done.returncode == 0 and all(f"{s} " in done.stdout for s in SERVICES)
 
     t0 = time.monotonic()
-    wait_for(all_up, UP_TIMEOUT_S, f"{', '.join(SERVICES)} on three hosts", poll_s=0.5)
+    what = f"{', '.join(SERVICES)} on three hosts"
+    wait_for(all_up, UP_TIMEOUT_S, what, poll_s=0.5, logs=running.logs)
     up_s = time.monotonic() - t0
     running.pbd_ok("demo", "import", "shared/examples/pick_place.json")
     running.pbd_ok(
@@ -179,17 +192,18 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
     def moving() -> bool:
         return any(r.moving for r in running.records("state", time.time() - 0.2))
 
-    wait_for(moving, 30.0, "the execution under way", poll_s=0.05)
+    wait_for(moving, 30.0, "the execution under way", poll_s=0.05, logs=running.logs)
     running.cell.cable("robot", up=False)
     cut_at = time.time()
     time.sleep(CUT_S)  # not a wait for a result: the outage is the stimulus under test
     running.cell.cable("robot", up=True)
     back_at = time.time()
     wait_for(
-        lambda: bool(running.records("status", back_at)),
+        lambda: bool(running.records("status", back_at) and running.records("state", back_at)),
         RECOVERY_S + 10.0,
         "the robot's status again on the workstation",
         poll_s=0.02,
+        logs=running.logs,
     )
     state_back_s = running.records("state", back_at)[0].t - back_at
     last_before = _last_before(running, back_at)
@@ -203,7 +217,8 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
         code = execute.popen.wait(30.0)
     except subprocess.TimeoutExpired:
         pytest.fail(f"pbd robot execute hung after the outage:\n{execute.text()}")
-    assert code != 0 and "finished" not in execute.text(), execute.text()
+    assert code == 1 and "finished" not in execute.text(), execute.text()
+    assert "robot: lost" in execute.text()  # one line saying what happened, no traceback
 
     # Nothing restarted: the same processes, and the whole chain works again.
     assert all(proc.popen.poll() is None for proc in running.hosts.values()), running.logs()
