@@ -10,8 +10,8 @@ Threads and why:
   the start (core.py);
 - the **worker** applies scenes, steps the simulation in short chunks (``chunk_s``) and publishes
   the trajectory at most ``max_rate_hz`` times a second, always including the converged one;
-- the **control** worker answers ``load`` queries: it queries the demostore, which must not
-  happen on a queryable's callback thread (the next query would time out meanwhile);
+- the **control** worker (control.py) answers ``load`` queries, which query the demostore, and
+  resumes a restarted engine's demonstration and scene (memory.py);
 - the ``scene``, ``trajectory`` and ``status`` queryables answer at once from the core, under
   the lock.
 One lock guards the :class:`EngineCore` and the :class:`EngineRecording`; the worker holds it
@@ -20,32 +20,27 @@ for one chunk at a time, and the recording logs each step inside that chunk (rec
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import queue
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import zenoh
 
-from shared.contract.codec import DecodeError, M, Message, decode, encode
-from shared.contract.demostore_api import DemoRef
-from shared.contract.messages import DemonstrationMsg, RobotState, SceneUpdate
-from shared.contract.session import RemoteError, ServiceUnavailable, query
+from shared.contract.codec import M, Message, encode
+from shared.contract.messages import RobotState, SceneUpdate
 from shared.contract.topics import Topics
-from shared.engine.errors import EngineError
 from shared.service.callbacks import contained
-from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
+from shared.service.replies import Refused, declare_queryable
 from shared.service.runtime import run_client
 from shared.service.text import one_line
 from shared.service.throttle import Throttle
 
 from .config import EngineConfig
+from .control import Engine, EngineControl
 from .core import EngineCore, SceneOutcome, decode_or_error
 from .latest import LatestSlot, RateLimiter
-from .memory import EngineMemory, Remembered
+from .memory import EngineMemory
 from .recording import EngineRecording
 
 log = logging.getLogger("services.engine")
@@ -56,16 +51,6 @@ ROBOT_POLL_S = 0.1
 #: Longest stretch of relaxation recording between two looks for a new scene [s]: what it may
 #: add to the answer to a scene that arrives meanwhile (solve mode, recording on).
 RELAX_CHUNK_S = 0.005
-
-
-@dataclass(frozen=True)
-class _LoadRequest:
-    """A ``load`` for the control worker: a query to answer, or (``query`` None) the engine's
-    own resumption, with the scene to apply again once loaded."""
-
-    payload: bytes
-    query: zenoh.Query | None = None
-    scene: SceneUpdate | None = None
 
 
 class EngineService:
@@ -88,16 +73,12 @@ class EngineService:
         self.lock = threading.Lock()
         self.scenes: LatestSlot[bytes] = LatestSlot()
         self._robot_sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]] | None = None  # by start()
-        self.loads: queue.Queue[_LoadRequest | None] = queue.Queue(16)
-        self._resume: Remembered | None = None  # what to load again once the demostore is up
         self._stop = threading.Event()
         self._throttle = Throttle(log)
         self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
         self._worker = threading.Thread(target=self._work, name="engine-worker")
-        # A daemon: a demostore query may take query_timeout_s, longer than a stop may.
-        self._controller = threading.Thread(
-            target=self._control, name="engine-control", daemon=True
-        )
+        shared = Engine(self.core, self.lock, self.recording, self.memory, self._changed)
+        self.control = EngineControl(session, self.topics, shared, config.query_timeout_s)
         self._traj_pub = session.declare_publisher(self.topics.adapted_trajectory())
         self._status_pub = session.declare_publisher(self.topics.engine_status())
 
@@ -112,7 +93,6 @@ class EngineService:
         self._robot_sub = self.session.declare_subscriber(
             t.robot_state(), zenoh.handlers.RingChannel(1)
         )
-        self.session.declare_queryable(t.engine_load(), self._on_load)
         # Late joiners: the current scene, and the current trajectory and status on the keys
         # they are published on.
         answers: list[tuple[str, Callable[[], Message | None]]] = [
@@ -123,26 +103,15 @@ class EngineService:
         for key, build in answers:
             declare_queryable(self.session, key, self._answer(key, build))
         self._worker.start()
-        self._controller.start()
-        self._resume = self.memory.recall()
-        if self._resume is not None:
-            log.info("resuming %r once the demostore is alive", self._resume.demo.name)
-            # history=True: a demostore that is already up is reported at once.
-            self.session.liveliness().declare_subscriber(
-                t.alive("demostore"), self._on_demostore, history=True
-            )
+        self.control.start()
 
     def shutdown(self) -> None:
         """Stop the workers (the caller closes the session afterwards)."""
         self._stop.set()
         self.scenes.wake()
-        # A full queue: the control worker sees _stop after its current request.
-        with contextlib.suppress(queue.Full):
-            self.loads.put_nowait(None)
+        self.control.shutdown()
         if self._worker.is_alive():
             self._worker.join()
-        if self._controller.is_alive():
-            self._controller.join(0.5)
         with self.lock:  # the control worker may still be finishing a load
             self.recording.close()
         self.memory.flush(force=True)
@@ -151,23 +120,6 @@ class EngineService:
 
     def _on_scene(self, sample: zenoh.Sample) -> None:
         self.scenes.put(sample.payload.to_bytes())
-
-    def _on_load(self, query_: zenoh.Query) -> None:
-        try:
-            self.loads.put_nowait(_LoadRequest(payload_of(query_), query_))
-        except queue.Full:
-            refusal = error_payload("busy", "load: too many requests, retry later")
-            reply(query_, self.topics.engine_load(), False, refusal)
-
-    def _on_demostore(self, sample: zenoh.Sample) -> None:
-        if sample.kind != zenoh.SampleKind.PUT:
-            return
-        resume, self._resume = self._resume, None  # once: the first time the store is alive
-        if resume is None:
-            return
-        request = _LoadRequest(encode(resume.demo), None, resume.scene)
-        with contextlib.suppress(queue.Full):  # a full queue: the user is loading anyway
-            self.loads.put_nowait(request)
 
     def _answer(self, key: str, build: Callable[[], Message | None]) -> Callable[[bytes], bytes]:
         """A late joiner's answer: ``build()`` under the lock; one that fails to build is an
@@ -302,6 +254,13 @@ class EngineService:
             self._throttle.warn(f"build-{what}", one_line(f"cannot build the {what}: {exc}"))
             return None
 
+    def _changed(self, outcome: SceneOutcome | None) -> None:
+        """The control worker loaded a demonstration (None) or resumed a scene: say so, and
+        publish the new status now."""
+        if outcome is not None:
+            self._log_scene(outcome)
+        self.scenes.wake()
+
     def _log_scene(self, outcome: SceneOutcome) -> None:
         if outcome.kind == "no_demonstration":
             # The normal state until something is loaded (make up's camera starts first).
@@ -313,74 +272,6 @@ class EngineService:
             self._throttle.warn("scene-warning", outcome.warning)
         if outcome.note is not None:
             self._throttle.warn("scene-note", outcome.note, logging.INFO)
-
-    # -- the control worker ------------------------------------------------------------------
-
-    def _control(self) -> None:
-        while not self._stop.is_set() and (item := self.loads.get()) is not None:
-            try:
-                if item.query is None:
-                    self._resume_from(item)
-                    continue
-                ok, answer = self._load(item.payload)
-            except Exception as exc:  # a bug, or the session closing under us
-                log.exception("load failed")
-                ok, answer = False, error_payload("internal", f"load: {type(exc).__name__}: {exc}")
-            if item.query is not None:
-                reply(item.query, self.topics.engine_load(), ok, answer)
-
-    def _resume_from(self, item: _LoadRequest) -> None:
-        """Load the remembered demonstration and apply its scene again, unless the user loaded
-        one meanwhile (theirs wins)."""
-        with self.lock:
-            if self.core.demo_name is not None:
-                return
-        ok, _ = self._load(item.payload)
-        if not ok or item.scene is None:
-            return
-        with self.lock:
-            outcome = self.core.apply_scene(item.scene)
-            if outcome.applied:
-                self.recording.scene_applied(self.core.scene, self.core.simulation)
-        self._log_scene(outcome)
-        if outcome.applied:
-            log.info("resumed scene %s", outcome.seq)
-            self.memory.applied(item.scene)
-            self.scenes.wake()
-
-    def _load(self, payload: bytes) -> tuple[bool, bytes]:
-        """Fetch a demonstration from the demostore and load it; ``(ok, reply payload)``."""
-        try:
-            ref = decode(payload, DemoRef)
-        except DecodeError as exc:
-            return self._refuse_load("bad_request", "bad_request", f"load: {exc}")
-        try:
-            raw = query(
-                self.session, self.topics.demostore("get"), encode(ref), self.config.query_timeout_s
-            )
-            demo = decode(raw, DemonstrationMsg)
-        except RemoteError as exc:
-            kind = "unknown_demo" if exc.code == "not_found" else "demostore"
-            return self._refuse_load(kind, exc.code, f"load: {exc.message}")
-        except (ServiceUnavailable, DecodeError) as exc:
-            return self._refuse_load("demostore", "busy", f"load: demostore: {exc}")
-        try:
-            with self.lock:
-                self.core.load(demo)
-                self.recording.demonstration_loaded(demo, self.core.simulation)
-        except EngineError as exc:
-            return self._refuse_load("invalid_demo", "bad_request", f"load {ref.name!r}: {exc}")
-        log.info("loaded %r version %d (%d samples)", demo.name, demo.version, demo.times.size)
-        loaded = DemoRef(demo.name, demo.version or None)
-        self.memory.loaded(loaded)
-        self.scenes.wake()  # publish the new status now
-        return True, encode(loaded)
-
-    def _refuse_load(self, kind: str, code: str, message: str) -> tuple[bool, bytes]:
-        with self.lock:
-            self.core.count(kind)
-        log.warning("%s", message)
-        return False, error_payload(code, message)
 
 
 def run(config: EngineConfig, stop: threading.Event) -> None:
