@@ -112,6 +112,8 @@ def _print_state(state: RobotState, status: RobotStatus) -> None:
     task = "" if status.task is None else f" ({status.task} {status.demo_name!r})"
     teaching = "" if status.teaching is None else f", recording {status.teaching!r}"
     print(f"motion {status.motion}{task}{teaching}  [{status.backend}]")
+    if status.digest is not None:  # what runs (or ran last), as pbd robot execute names it
+        print(f"{_named(status.trajectory_seq, status.digest)} ends at {_where(status.end_pose)} m")
     if status.error is not None:
         print(f"last error: {status.error}")
 

@@ -308,6 +308,8 @@ def test_a_forged_trajectory_during_pbd_robot_execute_does_not_retarget_it(
     assert (status.digest, status.approved) == (trajectory_digest(genuine),) * 2
     assert status.scene_seq == 7 and status.end_pose is not None
     assert_at(robot.state().tool_pose, genuine.poses[-1])
+    assert pbd(["robot", "state", "--connect", robot.endpoint]) == 0
+    assert f"trajectory {genuine.seq} (sha256 {prefix}) ends at" in capsys.readouterr().out
 
 
 def test_a_fork_of_the_engines_lineage_stops_the_arm_and_pbd_does_not_say_finished(
