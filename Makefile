@@ -24,9 +24,16 @@ $(STAMP): requirements.lock pyproject.toml
 
 venv: $(STAMP) ## Create or refresh .venv (also done by every target that needs it)
 
+# The engine's compiled kernels, into numba's disk cache (shared/engine/__pycache__) whenever their
+# source changes: make up's engine then loads them in a second or two instead of compiling them.
+KERNELS := $(VENV)/.kernels
+$(KERNELS): $(STAMP) shared/engine/fast.py
+	$(BIN)/python -m shared.engine.warm
+	@touch $(KERNELS)
+
 test: $(STAMP) lint types unit ## Lint, type-check and run the whole test suite
 
-unit: $(STAMP) ## Run the test suite only
+unit: $(STAMP) $(KERNELS) ## Run the test suite only
 	$(BIN)/pytest
 
 # PBD_FUZZ_EXAMPLES: payloads per key of the property-based fuzzing (the default run uses fewer).
@@ -46,7 +53,7 @@ types: $(STAMP) ## mypy (strict)
 # Identities of `make up SECURE=1` (pbd secure init; docs/security.md). Not committed.
 IDENTITIES := recordings/identities
 
-up: $(STAMP) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control)
+up: $(STAMP) $(KERNELS) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control)
 	$(if $(SECURE),@test -f $(IDENTITIES)/ca.pem || $(BIN)/pbd secure init --dir $(IDENTITIES))
 	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES))
 

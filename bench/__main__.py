@@ -14,7 +14,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import defaults, engine, latency, recording, security, versus
+from bench import cold_start, defaults, engine, latency, recording, security, versus
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -31,6 +31,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "latency": (
         "scene update → converged trajectory over Zenoh (n = 1,000), then 30 Hz updates",
         lambda a: latency.run(soak_s=a.soak_s),
+    ),
+    "cold_start": (
+        "a fresh engine: start to ready, then its first load, with an empty and a filled cache",
+        lambda a: cold_start.run(),
     ),
     "recording": (
         "the engine service's Rerun recording: cost per RK4 step at n = 1,000",

@@ -30,6 +30,7 @@ import zenoh
 from shared.contract.codec import M, Message, encode
 from shared.contract.messages import RobotState, SceneUpdate
 from shared.contract.topics import Topics
+from shared.engine.simulation import prepare_kernels
 from shared.service.callbacks import contained
 from shared.service.replies import Refused, declare_queryable
 from shared.service.runtime import run_client
@@ -277,6 +278,11 @@ class EngineService:
 def run(config: EngineConfig, stop: threading.Event) -> None:
     """Serve the engine over Zenoh until ``stop`` is set."""
     core = EngineCore(config.params, config.mode, config.workspace)
+    # Before readiness: the first run on a machine compiles the kernels (seconds), every later
+    # one loads them from the disk cache; either way the first load compiles nothing.
+    started = time.perf_counter()
+    if prepare_kernels(config.params):
+        log.info("compiled kernels ready in %.1f s", time.perf_counter() - started)
 
     def build(session: zenoh.Session) -> EngineService:
         recording = EngineRecording.open(

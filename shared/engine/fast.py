@@ -37,12 +37,21 @@ name. Measured against the former positional kernel (31 arrays) in one process, 
 the same states bit for bit, ~2 µs more per step at n = 100 (~98 against ~96 µs, the typing of
 the bundles at the call), none measurable at n = 1,000 (~0.7 ms).
 
-Compilation and caching: the kernels are compiled on first use (a few seconds) and cached on disk
-(``cache=True``), next to this file in ``__pycache__`` or, where the package directory is read
-only, in numba's user-wide cache directory; ``NUMBA_CACHE_DIR`` chooses another place. When no
-cache location works the kernels are compiled in memory for each process (a warning says so).
-When numba is missing, disabled (``NUMBA_DISABLE_JIT=1``) or fails to compile, :func:`available`
-returns False after logging a warning, and the simulation keeps the numpy step.
+Compilation and caching: the kernels are compiled on first use and cached on disk
+(``cache=True``) in numba's default place: ``__pycache__`` next to this file (a clean clone's
+tree is writable), or, where the package directory is read only (an installed package), numba's
+user-wide cache directory; ``NUMBA_CACHE_DIR`` chooses another place for the whole process, so
+the project leaves it to the user (only bench/cold_start.py sets it, for the engine it starts,
+to measure an empty cache). A cache entry is keyed by this file's stamp and numba's version: an
+edit here compiles once again. Measured (bench/cold_start.py, a fresh engine process, loaded
+2-core machine): compiling ~20 s of CPU (20–80 s of wall time under load), loading the cache
+~1–3 s, numba's import included. The engine compiles or loads them before it declares itself
+ready (:func:`.simulation.prepare_kernels`), and ``make``'s bootstrap runs
+``python -m shared.engine.warm`` when this file changes, so that no demonstration load waits for
+a compilation. When no cache location works the kernels are compiled in memory for each process
+(a warning says so). When numba is missing, disabled (``NUMBA_DISABLE_JIT=1``) or fails to
+compile, :func:`available` returns False after logging a warning, and the simulation keeps the
+numpy step.
 """
 
 from __future__ import annotations

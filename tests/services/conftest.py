@@ -20,6 +20,16 @@ from service_procs import start as start_process
 
 from shared.contract.session import load_config, wait_for_token
 from shared.contract.topics import Topics
+from shared.engine.params import EngineParams
+from shared.engine.simulation import prepare_kernels
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernels() -> None:
+    """The engine's kernels in numba's disk cache before any engine process starts: a first
+    compilation (seconds, after an edit of shared/engine/fast.py) happens here, once, not inside
+    an engine's start, which the tests wait for only ``START_TIMEOUT_S``."""
+    prepare_kernels(EngineParams())
 
 
 @pytest.fixture

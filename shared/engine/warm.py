@@ -1,0 +1,30 @@
+"""``python -m shared.engine.warm``: compile the engine's kernels into numba's disk cache now.
+
+The first run on a machine compiles them (~20 s on a loaded 2-core machine); every later process
+loads them from the cache. ``make``'s bootstrap of ``.venv`` runs this once, so that a clean
+clone's first ``make up`` compiles nothing while its services start. Where numba is unusable the
+engine keeps its numpy step, and this says so; it exits 0 either way.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+from .params import EngineParams
+from .simulation import prepare_kernels
+
+
+def main() -> int:
+    """Compile or load the default kernel and print how long it took."""
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    started = time.perf_counter()
+    ready = prepare_kernels(EngineParams())
+    seconds = time.perf_counter() - started
+    what = "ready" if ready else "unavailable (the engine uses its numpy step)"
+    print(f"engine kernels {what} in {seconds:.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
