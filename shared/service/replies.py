@@ -18,8 +18,10 @@ from shared.contract.codec import DecodeError, encode
 from shared.contract.messages import ErrorReply
 
 from .text import one_line
+from .throttle import Throttle
 
 log = logging.getLogger("shared.service")
+_throttle = Throttle(log)
 
 #: A query handler: the request payload (empty without one) to the reply payload.
 Handler = Callable[[bytes], bytes]
@@ -71,8 +73,10 @@ def answer(query: zenoh.Query, key: str, handle: Handler) -> None:
     except DecodeError as exc:
         ok, payload = False, error_payload("bad_request", f"{key}: {exc}")
     except Exception as exc:  # a bug, or a reply that cannot be built: say which
-        log.exception("%s: the query failed", key)
-        ok, payload = False, error_payload("internal", f"{key}: {type(exc).__name__}: {exc}")
+        text = one_line(f"{key}: {type(exc).__name__}: {exc}")
+        _throttle.warn(f"internal:{key}", f"query failed: {text}")  # a flood of queries: 1 line
+        log.debug("%s: the query failed", key, exc_info=True)
+        ok, payload = False, error_payload("internal", text)
     reply(query, key, ok, payload)
 
 
