@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -39,21 +39,16 @@ class UnbuildableStatus(RobotCore):
         raise ValueError("error: 5000 characters, at most 4096 allowed")
 
 
-@dataclass
-class Running:
-    service: RobotService
-    session: zenoh.Session  # the querier's (the router's own session)
-
-
-@pytest.fixture
-def running(router: Router, router_client: zenoh.Session) -> Iterator[Running]:
+@contextmanager
+def serving(core_cls: type[RobotCore], session: zenoh.Session) -> Iterator[RobotService]:
+    """A robot service (mock backend, 100 Hz) with a core of ``core_cls`` on ``session``."""
     config = RobotConfig(backend="mock", rate_hz=100.0)
     driver = make_driver("mock", DriverConfig(clock=monotonic_clock))
     driver.connect()
-    service = RobotService(RobotCore(config), driver, router_client, config)
+    service = RobotService(core_cls(config), driver, session, config)
     service.start()
     try:
-        yield Running(service, router[0])
+        yield service
     finally:
         service.shutdown()
 
@@ -84,23 +79,22 @@ def test_a_refusal_quoting_a_long_text_is_bounded_and_the_status_still_builds() 
 def test_a_status_that_cannot_be_built_is_an_error_reply_and_state_keeps_its_rate(
     router: Router, router_client: zenoh.Session
 ) -> None:
-    config = RobotConfig(backend="mock", rate_hz=100.0)
-    driver = make_driver("mock", DriverConfig(clock=monotonic_clock))
-    driver.connect()
-    service = RobotService(UnbuildableStatus(config), driver, router_client, config)
-    service.start()
-    try:
-        session = router[0]
+    session = router[0]  # the querier: the router's own session
+    with serving(UnbuildableStatus, router_client):
         with pytest.raises(RemoteError, match=r"internal: .*ValueError: error: 5000 characters"):
             query(session, TOPICS.robot_status(), None, 5.0)
         rate = _states_per_second(session)
         assert rate >= 50.0, f"robot/state fell to {rate:.0f} Hz"  # it fell to 2 Hz before
-    finally:
-        service.shutdown()
 
 
-def test_hostile_inputs_get_answers_and_the_robot_keeps_serving(running: Running) -> None:
-    session = running.session
+def test_hostile_inputs_get_answers_and_the_robot_keeps_serving(
+    router: Router, router_client: zenoh.Session
+) -> None:
+    with serving(RobotCore, router_client):
+        _send_hostile_inputs_and_check(router[0])
+
+
+def _send_hostile_inputs_and_check(session: zenoh.Session) -> None:
     publisher = session.declare_publisher(TOPICS.adapted_trajectory())
     try:
         wait_until(lambda: has_subscribers(publisher), 5.0, "the robot's trajectory subscriber")
