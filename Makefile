@@ -40,8 +40,8 @@ unit: $(STAMP) $(KERNELS) ## Run the test suite only
 soak: $(STAMP) ## The long fault and flood runs (~15 min): kills, store crashes, 1 kHz scenes, fuzzing
 	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
-test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable
-	$(BIN)/pytest tests/hosts -s
+test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable (PLAIN=1: plain TCP)
+	$(if $(PLAIN),PBD_HOSTS_PLAIN=1) $(BIN)/pytest tests/hosts -s
 
 lint: $(STAMP) ## ruff
 	$(BIN)/ruff check .

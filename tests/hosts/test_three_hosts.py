@@ -9,6 +9,9 @@ its watchdog, nothing is restarted, and the system works again within 3 s of the
 
 Run by ``make test-hosts`` (not part of ``make test``); it skips, saying why, where network
 namespaces cannot be created. The figures it measured are printed (``-s`` shows them).
+``PBD_HOSTS_PLAIN=1`` (``make test-hosts PLAIN=1``) runs the same cell on plain TCP without
+identities (the hub ``--insecure``), to compare; the forger is then left out: without access
+control nothing stops a stranger who reads the traffic (docs/messages.md, "Which trajectory").
 """
 
 from __future__ import annotations
@@ -30,7 +33,8 @@ from shared.security.init import init_identities
 REPO = Path(__file__).resolve().parents[2]
 PBD = str(Path(sys.executable).with_name("pbd"))
 HUB = Cell.address("workstation")
-ENDPOINT = f"tls/{HUB}:7447"
+PLAIN = os.environ.get("PBD_HOSTS_PLAIN", "") not in ("", "0")
+ENDPOINT = f"{'tcp' if PLAIN else 'tls'}/{HUB}:7447"
 # [s] six interpreters starting on a loaded two-core machine, and the engine compiling its
 # kernels when their cache is cold (a fresh clone, or fast.py changed: 89 s measured here)
 UP_TIMEOUT_S = 180.0
@@ -108,13 +112,14 @@ def wait_for(
 def running(tmp_path: Path) -> Iterator[Running]:
     ids = tmp_path / "identities"
     init_identities(ids, hub_names=[HUB])
+    secure = {} if PLAIN else {"IDENTITIES": str(ids)}
     sweep()  # what a killed earlier run could not remove
     cell = Cell(str(os.getpid()))
     try:
         cell.build()
         env = {
             "HUB": HUB,
-            "IDENTITIES": str(ids),
+            **secure,
             "PYTHON": sys.executable,
             "DATA": str(tmp_path / "data"),
             "PYTHONPATH": str(REPO),
@@ -134,13 +139,11 @@ def running(tmp_path: Path) -> Iterator[Running]:
             )
             for host, script in scripts.items()
         }
-        operator = {"PBD_CONNECT": ENDPOINT, "PBD_IDENTITY": str(ids / "operator")}
-        probe_argv = [
-            sys.executable,
-            str(REPO / "tests/hosts/probe.py"),
-            ENDPOINT,
-            operator["PBD_IDENTITY"],
-        ]
+        operator = {"PBD_CONNECT": ENDPOINT}
+        if not PLAIN:
+            operator["PBD_IDENTITY"] = str(ids / "operator")
+        probe_argv = [sys.executable, str(REPO / "tests/hosts/probe.py"), ENDPOINT]
+        probe_argv += [operator["PBD_IDENTITY"]] if not PLAIN else []
         probe = cell.run("workstation", "probe", probe_argv, tmp_path / "probe.log", env)
         yield Running(cell, hosts, probe, operator, tmp_path, env)
     finally:
@@ -218,7 +221,10 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
     except subprocess.TimeoutExpired:
         pytest.fail(f"pbd robot execute hung after the outage:\n{execute.text()}")
     assert code == 1 and "finished" not in execute.text(), execute.text()
-    assert "robot: lost" in execute.text()  # one line saying what happened, no traceback
+    # One line saying what happened, no traceback: the robot lost (its status query timed out
+    # in the outage) or, if that query was answered after the cable's return, the watchdog.
+    said = execute.text().splitlines()[-1]
+    assert said.startswith("pbd: error: robot") and ("lost" in said or "watchdog" in said), said
 
     # Nothing restarted: the same processes, and the whole chain works again.
     assert all(proc.popen.poll() is None for proc in running.hosts.values()), running.logs()
@@ -229,17 +235,20 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
     assert done.returncode == 0, done.stderr
     # A stranger on the camera PC (perception's identity) forges children of the engine's
     # trajectories throughout the next execution: the hub's access control drops them all.
-    forger = _forge(running)
+    forger = None if PLAIN else _forge(running)
     again_s = _move_and_execute(running, ("0.55", "0.02", "0.045"))
-    running.cell.stop(forger)
-    published = json.loads(forger.text().splitlines()[-1])["published"]
-    assert published > 0, forger.text()
-    assert running.records("status")[-1].lineage == after.lineage  # none reached the robot
-    refusal = "refused: perception may not put on pbd/engine/trajectory"
-    assert refusal in running.hosts["workstation"].text(), running.logs()
+    published = 0
+    if forger is not None:
+        running.cell.stop(forger)
+        published = json.loads(forger.text().splitlines()[-1])["published"]
+        assert published > 0, forger.text()
+        assert running.records("status")[-1].lineage == after.lineage  # none reached the robot
+        refusal = "refused: perception may not put on pbd/engine/trajectory"
+        assert refusal in running.hosts["workstation"].text(), running.logs()
 
     print(
-        f"\nthree hosts (TLS, ACL): up in {up_s:.1f} s; scene move to finished motion "
+        f"\nthree hosts ({'plain TCP' if PLAIN else 'TLS, ACL'}): up in {up_s:.1f} s; "
+        f"scene move to finished motion "
         f"{cycle_s:.1f} s (execution {first_s:.1f} s)\n"
         f"cable out {CUT_S:g} s: last robot state {last_before - cut_at:+.2f} s after the cut, "
         f"watchdog {trip_s:.2f} s after it; robot state back {state_back_s:.2f} s after the "
