@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import stat
 from pathlib import Path
 
@@ -10,6 +11,7 @@ from cryptography import x509
 from cryptography.x509.oid import NameOID
 from service_procs import START_TIMEOUT_S, StartService, free_port
 
+from services.hub.hub import HubConfig, hub_zenoh_config
 from shared.cli.main import main as pbd
 from shared.security.authority import ROLES
 
@@ -81,3 +83,19 @@ def test_insecure_says_so_loudly(start_service: StartService) -> None:
     assert status == 1, log
     warnings = [line for line in log.splitlines() if " WARNING " in line]
     assert len(warnings) == 1 and "INSECURE" in warnings[0], log
+
+
+def test_the_hub_moves_its_rules_to_the_system_prefix(tmp_path: Path) -> None:
+    assert pbd(["secure", "init", "--dir", str(tmp_path / "ids")]) == 0
+    config = hub_zenoh_config(
+        HubConfig(
+            identity=tmp_path / "ids" / "hub", prefix="pbd/cell1", listen=("tls/127.0.0.1:1",)
+        )
+    )
+    keys = [
+        k for rule in json.loads(config.get_json("access_control/rules")) for k in rule["key_exprs"]
+    ]
+    keys += [k for f in json.loads(config.get_json("low_pass_filter")) for k in f["key_exprs"]]
+    keys += [r["key_expr"] for d in json.loads(config.get_json("downsampling")) for r in d["rules"]]
+    assert keys and all(k.startswith("pbd/cell1/") for k in keys), keys
+    assert "pbd/cell1/engine/trajectory" in keys
