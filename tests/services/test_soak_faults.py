@@ -42,7 +42,7 @@ ROUNDS = 3  # kills of each service
 FLOOD_HZ = 1000.0
 FLOOD_S = 60.0
 WARM_S = 10.0  # [s] into the flood: the engine's memory baseline (buffers filled once)
-CAP_MIB, SEGMENT_MIB = 16, 4  # a small policy, so that 60 s of flood runs into it
+CAP_MIB, SEGMENT_MIB = 8, 2  # a small policy: 60 s of flood (~15 MB) runs into the cap
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +141,10 @@ def test_a_1khz_scene_flood_for_60_s_leaves_memory_and_recording_bounded(up: Up)
         f"{total / MIB:.1f} MiB in {len(kept)} segments (newest #{kept[-1][0]}), cap {CAP_MIB} MiB"
     )
     assert engine.pid == up.pid("engine")  # not restarted meanwhile
-    assert sent[0] >= 0.8 * FLOOD_HZ * FLOOD_S
+    # On a loaded 2-core machine a Python publisher falls short of 1 kHz (779/s measured at a
+    # load average of 18); below half of it the run would not be a flood any more.
+    assert sent[0] >= 0.5 * FLOOD_HZ * FLOOD_S
+    assert kept[0][0] >= 1  # the cap was reached: the first segments are gone
     assert growth <= 0.10
     # The cap, plus per segment what one check period (1 s) can overshoot at the flood's rate.
     assert total <= (CAP_MIB + (CAP_MIB // SEGMENT_MIB) * 3) * MIB
