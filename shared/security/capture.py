@@ -34,7 +34,11 @@ def capture_stdout(keep: Callable[[str], bool]) -> threading.Thread:
     def pump() -> None:
         with os.fdopen(read_fd, "r", errors="replace") as lines, os.fdopen(original, "w") as out:
             for line in lines:
-                if not keep(line):
+                try:
+                    kept = keep(line)
+                except Exception:  # the reader must never stop: Zenoh's writer would block
+                    kept = False
+                if not kept:
                     out.write(line)
                     out.flush()
 
