@@ -108,3 +108,14 @@ def test_old_payloads_without_the_new_fields_still_decode() -> None:
     assert decode(encode(scene), SceneUpdate).lost == ()
     with pytest.raises(ValueError, match="state: 'gone' is not one of current, lost, stale"):
         ReferenceState("cup", "gone")
+
+
+def test_a_cup_refused_outside_the_workspace_is_stale_not_current(demo: Demonstration) -> None:
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))
+    seen = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1)
+    assert core.handle_scene(encode(seen)).applied
+    far = moved_scene(demo, "cup", (1e300, 0.0, 0.045), 30.0, seq=2)  # the probe
+    outcome = core.handle_scene(encode(far))
+    assert not outcome.applied and outcome.kind == "workspace"
+    assert states(core.trajectory(9.0))["cup"] == ("stale", far.source_time)
