@@ -9,11 +9,12 @@ from pathlib import Path
 
 from shared.contract.session import RUST_LOG_DEFAULT
 from shared.contract.topics import DEFAULT_PREFIX
+from shared.security.audit import audit_log_filter
 from shared.security.identity import SecurityError
 from shared.service.lifecycle import configure_logging
 from shared.service.runtime import serve
 
-from .hub import HubConfig, HubRefused, audit_log_filter, log, run
+from .hub import HubConfig, HubRefused, log, run
 
 
 def parse_args(argv: list[str] | None = None) -> HubConfig:

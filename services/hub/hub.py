@@ -25,8 +25,7 @@ import zenoh
 
 from shared.contract.session import load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
-from shared.security.audit import ACL_TARGET, RefusalAudit
-from shared.security.capture import capture_stdout
+from shared.security.audit import RefusalAudit, audit_refusals
 from shared.security.exposure import exposed_plain
 from shared.security.profiles import retarget_prefix
 
@@ -96,33 +95,10 @@ def _link_logger(audit: RefusalAudit | None) -> Callable[[zenoh.LinkEvent], None
     return on_link
 
 
-def audit_refusals() -> RefusalAudit:
-    """Log each refusal of the access control once (shared/security/audit.py): Zenoh's log
-    comes through a pipe; call before the session opens. RUST_LOG must enable
-    :data:`ACL_TARGET` at TRACE (``main`` does, see :func:`audit_log_filter`)."""
-    audit = RefusalAudit()
-
-    def keep(line: str) -> bool:
-        if not audit.is_acl_detail(line):
-            return False
-        refusal = audit.feed(line)
-        if refusal is not None:
-            log.warning("%s", refusal.line())
-        return True
-
-    capture_stdout(keep)
-    return audit
-
-
-def audit_log_filter(rust_log: str) -> str:
-    """``rust_log`` with the access control's decisions at TRACE (the audit reads them)."""
-    return f"{rust_log},{ACL_TARGET}=trace"
-
-
 def run(config: HubConfig, stop: threading.Event) -> None:
     """Route until ``stop`` is set, then close the session (undeclaring the token)."""
     zconf = hub_zenoh_config(config)
-    audit = audit_refusals() if config.identity is not None and config.audit else None
+    audit = audit_refusals(log) if config.identity is not None and config.audit else None
     token_key = Topics(config.prefix).alive("hub")
     # The listener is undeclared before the session closes: a live callback would hang the exit.
     with (

@@ -19,9 +19,12 @@ sender (egress only decides what a client receives, and the hub's rules let ever
 
 from __future__ import annotations
 
+import logging
 import re
 import threading
 from dataclasses import dataclass
+
+from .capture import capture_stdout
 
 #: Most distinct refusals logged: a client sending to ever new keys must not flood the log.
 MAX_LOGGED = 1000
@@ -135,3 +138,27 @@ class RefusalAudit:
         if len(self._seen) > MAX_LOGGED:  # one last line says that the log stops here
             return Refusal(identity, zid, "anything more: not logged", f"after {MAX_LOGGED}")
         return refusal
+
+
+def audit_log_filter(rust_log: str) -> str:
+    """``rust_log`` with the access control's decisions at TRACE (the audit reads them)."""
+    return f"{rust_log},{ACL_TARGET}=trace"
+
+
+def audit_refusals(log: logging.Logger) -> RefusalAudit:
+    """Log each refusal once as a WARNING of ``log``, reading Zenoh's log through a pipe
+    (:func:`~shared.security.capture.capture_stdout`); call before the session opens.
+    RUST_LOG must have enabled the access control's TRACE (:func:`audit_log_filter`) when
+    Zenoh's logger started."""
+    audit = RefusalAudit()
+
+    def keep(line: str) -> bool:
+        if not audit.is_acl_detail(line):
+            return False
+        refusal = audit.feed(line)
+        if refusal is not None:
+            log.warning("%s", refusal.line())
+        return True
+
+    capture_stdout(keep)
+    return audit
