@@ -253,7 +253,8 @@ def test_a_scene_move_executes_across_three_hosts_and_survives_a_pulled_cable(
         f"cable out {CUT_S:g} s: last robot state {last_before - cut_at:+.2f} s after the cut, "
         f"watchdog {trip_s:.2f} s after it; robot state back {state_back_s:.2f} s after the "
         f"cable; pbd robot state {state_query_s:.2f} s; next execution {again_s:.1f} s, "
-        f"{published} forged trajectories dropped by the hub meanwhile"
+        f"{published} forged trajectories dropped by the hub meanwhile; the robot PC's link "
+        f"opened {_links_opened(running, 'robot')} time(s)"
     )
     assert state_back_s <= RECOVERY_S, running.logs()
     # Tripped by the cut (not before it): 0.5 s watchdog, plus a loaded machine's lag.
@@ -277,6 +278,12 @@ def _forge(running: Running) -> Proc:
     forger = running.cell.run("camera", "forge", argv, running.tmp / "forge.log", running.env)
     wait_for(lambda: '"ready"' in forger.text(), 30.0, "the forger's session", poll_s=0.05)
     return forger
+
+
+def _links_opened(running: Running, host: str) -> int:
+    """How often the hub logged a link opened from ``host`` (1: it survived every outage)."""
+    lines = running.hosts["workstation"].text().splitlines()
+    return sum("session opened" in line and f"/{Cell.address(host)}:" in line for line in lines)
 
 
 def _last_before(running: Running, t: float) -> float:
