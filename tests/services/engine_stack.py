@@ -68,8 +68,13 @@ class Stack:
 
 
 @contextmanager
-def running_stack(tmp: Path, engine_args: Sequence[str] = ()) -> Iterator[Stack]:
-    """Start the three services like ``make up`` (without the launcher); stop them at the end."""
+def running_stack(
+    tmp: Path, engine_args: Sequence[str] = (), start_timeout_s: float = START_TIMEOUT_S
+) -> Iterator[Stack]:
+    """Start the three services like ``make up`` (without the launcher); stop them at the end.
+
+    ``start_timeout_s`` [s]: how long each may take to come up (more for tests that start more
+    processes beside them)."""
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     services: dict[str, Service] = {}
     try:
@@ -87,7 +92,7 @@ def running_stack(tmp: Path, engine_args: Sequence[str] = ()) -> Iterator[Stack]
             stack = Stack(endpoint, session, services)
             for name in ("demostore", "engine"):
                 try:
-                    wait_for_token(session, TOPICS.alive(name), START_TIMEOUT_S)
+                    wait_for_token(session, TOPICS.alive(name), start_timeout_s)
                 except Exception:
                     pytest.fail(f"{name} did not come up:\n{stack.logs()}")
             yield stack

@@ -2,9 +2,10 @@
 
 The services run as real processes on loopback (hub, demostore, engine, perception with the
 simulated world, robot with its simulator), and every key of deploy/services.yaml they subscribe
-to or answer gets the known attacks of issue 12 and PBD_FUZZ_EXAMPLES random hostile payloads
-(hostile_payloads.py; default 6 per key in ``make test``, 1,000 for the soak run:
-``PBD_FUZZ_EXAMPLES=1000 pytest tests/services/test_fuzz_services.py``). Every query must be
+to or answer gets the known attacks of issue 12 and random hostile payloads (hostile_payloads.py):
+6 per key in ``make test``, PBD_FUZZ_EXAMPLES (default 1,000) in the ``soak``-marked run of
+``make soak`` (``PBD_FUZZ_EXAMPLES=1000 pytest -m soak -s tests/services/test_fuzz_services.py``:
+~18 min on two busy cores). Every query must be
 answered (a reply or an error reply, never Zenoh's timeout); afterwards every service is alive,
 answers a good query, and a good scene still adapts to convergence. The test prints the
 figures for docs/reliability.md (payloads per key, answers, survivors).
@@ -49,8 +50,14 @@ from shared.contract import (
 from shared.contract.session import has_subscribers, request, wait_for_token
 from shared.contract.topics import Topics
 
-EXAMPLES = int(os.environ.get("PBD_FUZZ_EXAMPLES", "6"))
+#: Random payloads per key in the default run (the whole test ~50 s, mostly starting services).
+EXAMPLES = 6
+#: ... and in the soak run.
+SOAK_EXAMPLES = int(os.environ.get("PBD_FUZZ_EXAMPLES", "1000"))
 QUERY_TIMEOUT_S = 10.0  # [s] a service that takes longer has not answered
+#: [s] for each service to come up: five interpreters start at once on two cores shared with
+#: other test runs (the engine's imports alone took over 15 s on a loaded machine).
+UP_TIMEOUT_S = 90.0
 TOPICS = Topics()
 SERVICES = ("demostore", "engine", "perception", "robot")
 
@@ -78,7 +85,7 @@ def targets() -> list[Target]:
 @contextmanager
 def fuzz_stack(tmp: Path) -> Iterator[tuple[Stack, dict[str, Service]]]:
     """The engine stack plus perception (the simulated world) and the simulated robot."""
-    with running_stack(tmp, ["--mode", "solve"]) as stack:
+    with running_stack(tmp, ["--mode", "solve"], UP_TIMEOUT_S) as stack:
         more: dict[str, Service] = {}
         try:
             more["perception"] = start(
@@ -90,7 +97,7 @@ def fuzz_stack(tmp: Path) -> Iterator[tuple[Stack, dict[str, Service]]]:
                 "services.robot", ["--connect", stack.endpoint], tmp / "robot.log"
             )
             for name in ("perception", "simworld", "robot"):
-                wait_for_token(stack.session, TOPICS.alive(name), START_TIMEOUT_S)
+                wait_for_token(stack.session, TOPICS.alive(name), UP_TIMEOUT_S)
             yield stack, {**stack.services, **more}
             for service in more.values():
                 if service.proc.poll() is None:
@@ -145,13 +152,13 @@ class Fuzzer:
             self._pub.undeclare()  # type: ignore[no-untyped-call]
 
 
-def fuzz(fuzzer: Fuzzer, services: dict[str, Service]) -> None:
-    """The known attacks, then EXAMPLES random payloads; every process must stay up."""
+def fuzz(fuzzer: Fuzzer, services: dict[str, Service], examples: int) -> None:
+    """The known attacks, then ``examples`` random payloads; every process must stay up."""
     for payload in known_attacks(fuzzer.target.schema):
         fuzzer.send(payload)
 
     @settings(
-        max_examples=EXAMPLES,
+        max_examples=examples,
         deadline=None,
         database=None,
         phases=[Phase.generate],  # no shrinking: a failure is judged after the run, by survival
@@ -204,6 +211,16 @@ def a_good_scene_adapts(stack: Stack) -> float:
 
 
 def test_every_topic_and_queryable_survives_hostile_payloads(tmp_path: Path) -> None:
+    run_fuzzing(tmp_path, EXAMPLES)
+
+
+@pytest.mark.soak
+def test_every_topic_and_queryable_survives_a_thousand_hostile_payloads(tmp_path: Path) -> None:
+    run_fuzzing(tmp_path, SOAK_EXAMPLES)
+
+
+def run_fuzzing(tmp_path: Path, examples: int) -> None:
+    """Fuzz every target with ``examples`` random payloads, then check the stack (module doc)."""
     with fuzz_stack(tmp_path) as (stack, services):
         alive_and_answering(stack, services)
         started = time.monotonic()
@@ -211,7 +228,7 @@ def test_every_topic_and_queryable_survives_hostile_payloads(tmp_path: Path) -> 
         for target in targets():
             fuzzer = Fuzzer(stack.session, target)
             try:
-                fuzz(fuzzer, services)
+                fuzz(fuzzer, services, examples)
             finally:
                 fuzzer.close()
             assert not fuzzer.unanswered, f"{target.key}: unanswered {fuzzer.unanswered[:3]}"
