@@ -123,6 +123,20 @@ def test_a_client_without_an_accepted_certificate_cannot_connect(
     assert secure_hub.log_text().count("session opened:") == 1, secure_hub.log_text()
 
 
+def test_a_hub_with_another_roles_certificate_is_not_trusted(
+    start_service: StartService, ids: dict[str, Identity], tls_endpoint: str
+) -> None:
+    # A stolen perception key cannot impersonate the hub: only the hub's certificate names
+    # the hub's addresses, and clients check the name (verify_name_on_connect).
+    fake = start_secure_hub(start_service, ids["perception"], tls_endpoint)
+    config = load_config(
+        "client", connect=[tls_endpoint], connect_timeout_s=1.0, identity=ids["operator"].dir
+    )
+    with pytest.raises(zenoh.ZError):
+        zenoh.open(config).close()  # type: ignore[no-untyped-call]
+    assert "session opened" not in fake.log_text()
+
+
 def test_only_the_engine_publishes_trajectories(
     secure_hub: Service, ids: dict[str, Identity], tls_endpoint: str
 ) -> None:
