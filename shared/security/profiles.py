@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import zenoh
@@ -87,8 +86,3 @@ def retarget_prefix(config: zenoh.Config, prefix: str) -> zenoh.Config:
                     rule["key_expr"] = _retarget(rule["key_expr"], prefix)
         config.insert_json5(section, json.dumps(entries))
     return config
-
-
-def identity_dir(path: Path | None) -> Identity | None:
-    """The :class:`Identity` at ``path``, or None for no identity."""
-    return None if path is None else Identity(path)
