@@ -162,7 +162,7 @@ def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -
             "the live viewer's copy",
         )
     assert f"run {run_id}: recording to {recordings / run_id}/" in out
-    assert "engine (simulate mode)" in out  # --engine-mode reached the engine
+    assert "engine in simulate mode" in out  # --engine-mode reached the engine
     path = recordings / run_id / "engine.rrd"
     assert path.is_file(), out
     assert recording_ids(path) == {recording_id(run_id)}
