@@ -10,7 +10,6 @@ from pathlib import Path
 from shared.contract.session import RUST_LOG_DEFAULT
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.security.audit import audit_log_filter
-from shared.security.identity import SecurityError
 from shared.service.lifecycle import configure_logging
 from shared.service.runtime import serve
 
@@ -70,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
     if config.identity is not None and config.audit:
         # Read by Zenoh's logger when serve() starts it.
         os.environ["RUST_LOG"] = audit_log_filter(os.environ.get("RUST_LOG", RUST_LOG_DEFAULT))
-    return serve("hub", config, run, log, refused=(HubRefused, SecurityError))
+    return serve("hub", config, run, log, refused=(HubRefused,))
 
 
 if __name__ == "__main__":

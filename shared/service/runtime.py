@@ -28,6 +28,7 @@ import zenoh
 
 from shared.contract.session import init_rust_logging, open_client
 from shared.contract.topics import Topics
+from shared.security.identity import SecurityError
 
 from .lifecycle import ClientConfig, stop_on_signals
 
@@ -93,9 +94,11 @@ def serve(
     init_rust_logging()
     stop = stop_on_signals(logger)
     logger.info("starting %s: %s", name, config)
+    # An identity the service cannot use is a configuration error too.
+    refusals: tuple[type[Exception], ...] = (*refused, SecurityError)
     try:
         run(config, stop)
-    except refused as exc:
+    except refusals as exc:
         logger.error("%s failed: %s", name, exc)
         return 2
     except zenoh.ZError as exc:

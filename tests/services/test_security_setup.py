@@ -99,3 +99,14 @@ def test_the_hub_moves_its_rules_to_the_system_prefix(tmp_path: Path) -> None:
     keys += [r["key_expr"] for d in json.loads(config.get_json("downsampling")) for r in d["rules"]]
     assert keys and all(k.startswith("pbd/cell1/") for k in keys), keys
     assert "pbd/cell1/engine/trajectory" in keys
+
+
+def test_a_service_with_a_missing_identity_says_so_in_one_line(
+    start_service: StartService, tmp_path: Path
+) -> None:
+    service = start_service(
+        "services.demostore", "--db", str(tmp_path / "d.sqlite"), "--identity", str(tmp_path)
+    )
+    assert service.proc.wait(START_TIMEOUT_S) == 2
+    log = service.log_text()
+    assert "no ca.pem (make one with pbd secure init)" in log and "Traceback" not in log, log
