@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from shared.contract.messages import LostReference, ReferenceState
+from shared.contract.messages import LostReference, ReferenceState, SceneUpdate
 
 
 def ago(since: float, now: float) -> str:
@@ -43,3 +43,21 @@ def state_lines(refs: Sequence[ReferenceState], now: float) -> list[str]:
         f"  {r.id:<{width}}  {state_label(r, now)} (samples {r.start:.2f}-{r.end:.2f} s)"
         for r in refs
     ]
+
+
+def other_lost_lines(
+    scene: SceneUpdate | None, refs: Sequence[ReferenceState], now: float
+) -> list[str]:
+    """The lines of ``pbd status`` about lost objects the trajectory does not rest on (an
+    obstacle, a reference far from every sample): nothing is refused for them."""
+    if scene is None:
+        return []
+    rested = {r.id for r in refs}
+    obstacles = {o.id for o in scene.obstacles}
+    lines = [
+        f"  {lost.id}  {lost_label(lost, now)}"
+        + (": an obstacle, kept clear of at its last seen pose" if lost.id in obstacles else "")
+        for lost in scene.lost
+        if lost.id not in rested
+    ]
+    return ["lost, but nothing rests on it:", *lines] if lines else []

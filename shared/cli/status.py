@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import time
 
-from shared.contract.messages import EngineStatus
+from shared.contract.messages import EngineStatus, SceneUpdate
 from shared.contract.session import ServiceError, request
 
 from . import hub
-from .references import state_lines
+from .references import other_lost_lines, state_lines
 from .registry import Command
 from .watch import status_line
 
@@ -46,7 +46,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"engine: {exc}")
             return 1
         print(status_line(status))
-        for line in state_lines(status.references, time.time()):
+        try:  # for the lost objects nothing rests on (the scene lists every lost one)
+            scene = request(session, topics.engine_scene(), None, SceneUpdate, args.timeout)
+        except ServiceError:
+            scene = None  # no scene yet: nothing is lost either
+        now = time.time()
+        for line in state_lines(status.references, now) + other_lost_lines(
+            scene, status.references, now
+        ):
             print(line)
     return 0
 
