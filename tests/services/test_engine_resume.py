@@ -1,8 +1,9 @@
 """A restarted engine resumes its demonstration and its latest scene by itself (issue 12, item 1).
 
-Real processes: a hub, a demostore and an engine with a state file; the engine is SIGKILLed and
-started again with the same arguments, and its status must show the same demonstration and
-scene without any ``load``.
+Real processes: a hub, a demostore and an engine with a state file; the engine and the demostore
+are SIGKILLed, the engine is started again with the same arguments before the demostore (it
+waits for the demostore's token, idle), and once the demostore is back its status must show
+the same demonstration and scene without any ``load``.
 """
 
 from __future__ import annotations
@@ -26,6 +27,14 @@ def _status_or_none(session: zenoh.Session, timeout_s: float = 2.0) -> EngineSta
         return request(session, TOPICS.engine_status(), None, EngineStatus, timeout_s)
     except ServiceError:
         return None
+
+
+def _alive(session: zenoh.Session, *names: str) -> bool:
+    """Whether any of the services ``names`` has its liveliness token now."""
+    for name in names:
+        if any(r.ok is not None for r in session.liveliness().get(TOPICS.alive(name), timeout=1.0)):
+            return True
+    return False
 
 
 def test_a_killed_engine_comes_back_with_its_demonstration_and_scene(tmp_path: Path) -> None:
@@ -53,10 +62,20 @@ def test_a_killed_engine_comes_back_with_its_demonstration_and_scene(tmp_path: P
             collector.close()
             assert state.is_file(), engine.log_text()
 
-            engine.proc.send_signal(signal.SIGKILL)
-            engine.proc.wait(5.0)
+            # The engine and the demostore die; the engine comes back first and waits for the
+            # demostore's token (no deadline), then resumes by itself.
+            for dead in (engine, store):
+                dead.proc.send_signal(signal.SIGKILL)
+                dead.proc.wait(5.0)
+            wait_until(lambda: not _alive(session, "engine", "demostore"), 10.0, "tokens gone")
             engine = start("services.engine", engine_args, tmp_path / "engine-2.log")
             services.append(engine)
+            wait_for_token(session, TOPICS.alive("engine"), 3 * START_TIMEOUT_S)
+            waiting = _status_or_none(session, 5.0)
+            assert waiting is not None and waiting.state == "idle", engine.log_text()
+            store_args = ["--db", db, "--connect", endpoint]
+            store = start("services.demostore", store_args, tmp_path / "d2.log")
+            services.append(store)
 
             def resumed() -> bool:
                 now = _status_or_none(session)
