@@ -232,3 +232,22 @@ def test_the_warm_up_compiles_every_kernel_version_a_simulation_uses() -> None:
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.split()[0] == "True", done.stdout
+
+
+def test_a_swapped_bundle_does_not_compile() -> None:
+    # The complaint about positional kernels: a swapped argument compiled silently. A
+    # bundle is named again inside the kernel by its own constructor, so a swap fails typing.
+    from numba.core.errors import TypingError
+
+    assert fast.available()
+    demo = pick_and_place(20)
+    sim = ParticleSimulation(demo, EngineParams(kernel="numba"))
+    sim.set_scene(moved_target_scene(demo))
+    kernel = sim._fast
+    assert kernel is not None
+    s = sim.state
+    scene = kernel._scene(sim.slot_poses, sim.obstacles)
+    compiled = len(getattr(fast._forces_at, "signatures", ()))
+    with pytest.raises((TypeError, TypingError), match="LinkModel"):
+        fast._forces_at(scene, kernel._model, (s.p, s.q))
+    assert len(getattr(fast._forces_at, "signatures", ())) == compiled  # nothing for the swap
