@@ -6,6 +6,8 @@ import logging
 import threading
 import time
 
+from .text import one_line
+
 
 class Throttle:
     """Log a warning of one kind at most once per ``period_s`` [s]: scene streams run at camera
@@ -21,11 +23,11 @@ class Throttle:
         self._lock = threading.Lock()
 
     def warn(self, kind: str, message: str, level: int = logging.WARNING) -> None:
-        """Log ``message`` (at ``level``) unless one of ``kind`` went out less than ``period_s``
-        ago."""
+        """Log ``message`` (at ``level``, on one bounded line: it may quote a hostile input)
+        unless one of ``kind`` went out less than ``period_s`` ago."""
         now = time.monotonic()
         with self._lock:
             if now - self._last.get(kind, -float("inf")) < self.period_s:
                 return
             self._last[kind] = now
-        self.logger.log(level, "%s", message)
+        self.logger.log(level, "%s", one_line(message))
