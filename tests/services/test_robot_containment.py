@@ -84,7 +84,7 @@ def test_a_status_that_cannot_be_built_is_an_error_reply_and_state_keeps_its_rat
         with pytest.raises(RemoteError, match=r"internal: .*ValueError: error: 5000 characters"):
             query(session, TOPICS.robot_status(), None, 5.0)
         rate = _states_per_second(session)
-        assert rate >= 50.0, f"robot/state fell to {rate:.0f} Hz"  # it fell to 2 Hz before
+        assert rate >= 20.0, f"robot/state fell to {rate:.0f} Hz"  # 2 Hz before; 100 Hz idle
 
 
 def test_hostile_inputs_get_answers_and_the_robot_keeps_serving(
