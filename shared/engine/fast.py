@@ -44,7 +44,7 @@ user-wide cache directory; ``NUMBA_CACHE_DIR`` chooses another place for the who
 the project leaves it to the user (only bench/cold_start.py sets it, for the engine it starts,
 to measure an empty cache). A cache entry is keyed by this file's stamp and numba's version: an
 edit here compiles once again. Measured (bench/cold_start.py, a fresh engine process, loaded
-2-core machine): compiling ~20 s of CPU (20–80 s of wall time under load), loading the cache
+2-core machine): compiling ~12 s of CPU (more wall time under load), loading the cache
 ~1–3 s, numba's import included. The engine compiles or loads them before it declares itself
 ready (:func:`.simulation.prepare_kernels`), and ``make``'s bootstrap runs
 ``python -m shared.engine.warm`` when this file changes, so that no demonstration load waits for
@@ -450,6 +450,16 @@ def _damped(wrench: Wrench, v: Array, w: Array, c: float, out: Accelerations) ->
 
 
 @_jit
+def _copy(dst: Array, src: Array) -> None:
+    """``dst[:] = src`` for two arrays of one shape, as a flat loop: numba's slice assignment
+    also compiles the formatting of its shape-mismatch message: ~8 s of CPU, 40 % of a cold
+    start."""
+    d, x = dst.reshape(-1), src.reshape(-1)
+    for k in range(d.size):
+        d[k] = x[k]
+
+
+@_jit
 def _accumulate(acc: Array, x: Array, weight: float) -> None:
     """``acc ← acc + weight·x`` elementwise (RK4's running weighted sum)."""
     af, xf = acc.reshape(-1), x.reshape(-1)
@@ -483,10 +493,10 @@ def _rk4(
     wrench = Wrench(F=scratch.F, tau=scratch.tau)
     # Running sums in RK4's order ((x1 + 2·x2) + 2·x3) + x4, started from stage 1.
     sums = Rates(v=scratch.sum_v, w=scratch.sum_w, a=scratch.sum_a, alpha=scratch.sum_alpha)
-    sums.v[:] = start.v
-    sums.w[:] = start.w
-    sums.a[:] = accel.a
-    sums.alpha[:] = accel.alpha
+    _copy(sums.v, start.v)
+    _copy(sums.w, start.w)
+    _copy(sums.a, accel.a)
+    _copy(sums.alpha, accel.alpha)
     # Stages 2 and 3 from the step's start along the previous stage's rates, stage 4 a full step.
     # The stage velocities may overwrite the rates they are computed from: _advance reads a
     # particle's rates before it writes that particle's velocities.

@@ -39,8 +39,8 @@ def prepare_kernels(params: EngineParams) -> bool:
     """Compile the kernel ``params`` asks for, or load it from numba's disk cache, now rather
     than in the first :class:`ParticleSimulation`: a service calls this before it declares
     itself ready, so that its first demonstration loads in a fraction of a second. The first run
-    on a machine compiles (~20 s on a loaded 2-core machine); later runs load the cache (~1–2 s,
-    numba's import included). True when the compiled kernel will be used."""
+    on a machine compiles (~12 s of CPU on the 2-core development machine); later runs load the
+    cache (~1–2 s, numba's import included). True when the compiled kernel will be used."""
     if params.kernel != "numba":
         return False
     from . import fast  # the import itself takes numba's (see ParticleSimulation)

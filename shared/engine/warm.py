@@ -1,9 +1,10 @@
 """``python -m shared.engine.warm``: compile the engine's kernels into numba's disk cache now.
 
-The first run on a machine compiles them (~20 s on a loaded 2-core machine); every later process
-loads them from the cache. ``make``'s bootstrap of ``.venv`` runs this once, so that a clean
-clone's first ``make up`` compiles nothing while its services start. Where numba is unusable the
-engine keeps its numpy step, and this says so; it exits 0 either way.
+The first run on a machine compiles them (~12 s of CPU on the 2-core development machine); every
+later process loads them from the cache. ``make`` runs this before ``up``, ``unit`` and ``test``
+whenever shared/engine/fast.py changed, so that ``make up`` compiles nothing while its services
+start. Where numba is unusable the engine keeps its numpy step, and this says so; it exits 0
+either way.
 """
 
 from __future__ import annotations
