@@ -8,7 +8,8 @@ Configurations, each with its own hub and identities made for the run:
 - ``tcp``: deploy/zenoh/hub.json5 and client.json5 (``make up``);
 - ``mtls``: hub-secure.json5 without access control and limits (TLS and certificates only);
 - ``mtls+acl``: with access control, without the size and rate limits;
-- ``secure``: hub-secure.json5 as ``make up SECURE=1`` runs it (access control and limits);
+- ``mtls+acl+limits``: hub-secure.json5 whole, the hub without its refusal log (--no-audit);
+- ``secure``: as ``make up SECURE=1`` runs it: all of it and the refusal log;
 - ``usrpwd+tls``: the alternative we did not choose: TLS that authenticates the hub only, and
   Zenoh's user/password authentication of each client.
 
@@ -40,7 +41,7 @@ from shared.security.init import init_identities
 
 TOPICS = Topics()
 REPO = Path(__file__).resolve().parent.parent
-MODES = ("tcp", "mtls", "mtls+acl", "secure", "usrpwd+tls")
+MODES = ("tcp", "mtls", "mtls+acl", "mtls+acl+limits", "secure", "usrpwd+tls")
 SIZES = (1024, 65536)  # [bytes] a command-sized and a trajectory-sized payload
 PASSWORD = "bench-only"  # a throwaway dictionary of this run's temporary directory
 
@@ -142,6 +143,8 @@ def _start(mode: str, tmp: Path) -> tuple[str, Path, list[subprocess.Popen[bytes
     hub_args = ["--config", str(hub_config(mode, endpoint, ids))]
     if mode != "tcp":
         hub_args += ["--identity", str(ids / "hub")]
+    if mode != "secure":
+        hub_args += ["--no-audit"]
     procs = [
         subprocess.Popen(
             [sys.executable, "-m", *argv],
