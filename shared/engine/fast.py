@@ -34,7 +34,7 @@ and its parameters), :class:`SceneArrays` (slot poses, obstacles), :class:`State
 :class:`Accelerations` (where a step starts), :class:`Scratch` (one simulation's working arrays)
 and :class:`Step` (what a step writes). Every call site names what it passes; a field is read by
 name. Measured against the former positional kernel (31 arrays) in one process, interleaved:
-the same states bit for bit, ~2 µs more per step at n = 100 (~98 against ~96 µs, the typing of
+the same states bit for bit, ~1.5 µs more per step at n = 100 (~99 against ~98 µs: the typing of
 the bundles at the call), none measurable at n = 1,000 (~0.7 ms).
 
 Compilation and caching: the kernels are compiled on first use and cached on disk
