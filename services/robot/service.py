@@ -4,9 +4,9 @@ Threads and why:
 - the **state loop** polls the driver at ``rate_hz``, publishes ``RobotState``, lets the core
   record (teaching) and check the watchdog, feeds or stops the driver, and publishes
   ``RobotStatus`` on every change and at ``status_period_s``;
-- the **worker** hands trajectories to the driver: ``execute`` solves IK (tens to hundreds of
-  milliseconds), which must not block a Zenoh callback nor the state loop. Only the newest job
-  is run (latest wins), and jobs queued before a stop are dropped;
+- the **executor**'s worker (executor.py) hands trajectories to the driver: ``execute`` solves
+  IK (tens to hundreds of milliseconds), which must not block a Zenoh callback nor the state
+  loop. Only the newest job is run (latest wins), and jobs queued before a stop are dropped;
 - the callbacks decode (off the lock), ask the core (under the lock) and queue jobs; a stop
   command stops the driver at once, from the callback. The teaching and guiding requests are
   pure functions of the core (queries.py), called the same way.
@@ -18,9 +18,7 @@ and a bad sample is a throttled warning, never a dead callback.
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import queue
 import threading
 import time
 
@@ -37,10 +35,7 @@ from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.contract.session import ServiceError, request
 from shared.contract.topics import Topics
 from shared.robot import (
-    DriverError,
     DriverState,
-    InfeasibleTrajectory,
-    InvalidTrajectory,
     RobotDriver,
 )
 from shared.robot.playback import PlaybackDriver
@@ -52,7 +47,7 @@ from shared.service.throttle import Throttle
 from . import queries
 from .config import RobotConfig
 from .core import Job, RobotCore, Tick
-from .guide import guided
+from .executor import Executor
 from .recording import RobotRecording
 
 log = logging.getLogger("services.robot")
@@ -76,15 +71,21 @@ class RobotService:
         self.recording = recording
         self.topics = Topics(config.prefix)
         self.lock = threading.Lock()
-        self.jobs: queue.Queue[Job | None] = queue.Queue(64)
         self._state: DriverState | None = None
         self._stop = threading.Event()
         self._throttle = Throttle(log)
         self._state_pub = session.declare_publisher(self.topics.robot_state())
         self._status_pub = session.declare_publisher(self.topics.robot_status())
         self._loop = threading.Thread(target=self._state_loop, name="robot-state")
-        # A daemon: an IK solve in progress at shutdown is abandoned, not waited for.
-        self._worker = threading.Thread(target=self._work, name="robot-worker", daemon=True)
+        self.executor = Executor(
+            core,
+            self.lock,
+            driver,
+            self._fetch_trajectory,
+            self.status,
+            self._refuse,
+            self.topics.robot_guide(),
+        )
 
     def start(self) -> None:
         """Declare subscribers and queryables, start the state loop and the worker."""
@@ -103,16 +104,14 @@ class RobotService:
         if self.recording is not None:
             self.recording.start()
         self._loop.start()
-        self._worker.start()
+        self.executor.start()
 
     def shutdown(self) -> None:
         """Stop the threads and the arm (the caller closes the session afterwards)."""
         self._stop.set()
-        with contextlib.suppress(queue.Full):
-            self.jobs.put_nowait(None)
-        for thread in (self._loop, self._worker):
-            if thread.is_alive():
-                thread.join(1.0)  # an IK solve in progress ends on its own; do not wait for it
+        self.executor.shutdown()
+        if self._loop.is_alive():
+            self._loop.join(1.0)
         self.driver.disconnect()
         if self.recording is not None:
             self.recording.close()
@@ -196,96 +195,17 @@ class RobotService:
         self.enqueue(job)
 
     def enqueue(self, job: Job) -> None:
-        """Hand ``job`` to the worker (a full queue answers its query ``busy``)."""
-        try:
-            self.jobs.put_nowait(job)
-        except queue.Full:
-            self._finish(job, False, error_payload("busy", "robot: too many requests, retry later"))
-
-    # -- the worker ----------------------------------------------------------------------
-
-    def _work(self) -> None:
-        while not self._stop.is_set():
-            try:
-                job = self.jobs.get(timeout=0.1)  # a timeout: the stop flag is seen even when
-            except queue.Empty:  # the queue was too full to take the None sentinel
-                continue
-            if job is None:
-                return
-            while True:  # latest wins: run only the newest of the queued jobs
-                try:
-                    newer = self.jobs.get_nowait()
-                except queue.Empty:
-                    break
-                if newer is None:
-                    return
-                self._finish(job, False, error_payload("busy", "superseded by a newer request"))
-                job = newer
-            try:
-                self._run(job)
-            except Exception as exc:  # a bug: say so, keep serving
-                log.exception("robot worker failed")
-                self._finish(job, False, error_payload("internal", f"{type(exc).__name__}: {exc}"))
-
-    def _run(self, job: Job) -> None:
-        with self.lock:
-            current = self.core.current(job)
-        if not current:
-            self._finish(job, False, error_payload("busy", "stopped before it started"))
-            return
-        if job.trajectory is None:  # the command named a trajectory published before we ran
-            found = self._fetch_trajectory()
-            with self.lock:
-                resolved = self.core.resolve(job, found)
-                refusal = self.core.error  # read with the refusal, before another can replace it
-            if resolved is None:
-                self._throttle.warn("unknown_trajectory", refusal or "unknown trajectory")
-                return
-            job = resolved
-        assert job.trajectory is not None
-        what = f"{job.task} {job.demo_name!r}" + (
-            "" if job.scene_seq is None else f" scene {job.scene_seq}"
-        )
-        try:
-            trajectory = job.trajectory
-            if job.task == "guide":
-                assert isinstance(self.driver, PlaybackDriver)
-                now = self.driver.state()
-                trajectory = guided(self.driver.arm, trajectory, now.joint_positions, now.tool_pose)
-            if not job.retarget:
-                self.driver.stop()  # a new motion starts at its beginning, not at our progress
-            report = self.driver.execute(trajectory)
-        except (InfeasibleTrajectory, InvalidTrajectory) as exc:
-            self._refuse("infeasible", f"{what}: not executed: {exc}")
-            self._finish(job, False, error_payload("bad_request", f"{what}: not executed: {exc}"))
-            return
-        except DriverError as exc:  # a stop landed while IK was solving: the stop wins
-            self._refuse("superseded", f"{what}: {exc}")
-            self._finish(job, False, error_payload("busy", f"{what}: {exc}"))
-            return
-        retimed = report.retiming
-        duration = trajectory.duration if retimed is None else retimed.duration
-        with self.lock:
-            self.core.started(job, duration, time.monotonic())
-        log.info(
-            "%s: %s (%.2f s)%s",
-            what,
-            "retargeted" if job.retarget else "started",
-            duration,
-            "" if retimed is None else f"; {retimed.summary()}",
-        )
-        self._finish(job, True, encode(self.status()))
+        """Hand ``job`` to the executor's worker (a full queue answers its query ``busy``)."""
+        self.executor.enqueue(job)
 
     def _fetch_trajectory(self) -> AdaptedTrajectory | None:
+        """The engine's current trajectory (for a command naming one published before we
+        joined), or None; called on the executor's worker."""
         key = self.topics.adapted_trajectory()
         try:
             return request(self.session, key, None, AdaptedTrajectory, self.config.query_timeout_s)
         except ServiceError:
             return None
-
-    def _finish(self, job: Job, ok: bool, payload: bytes) -> None:
-        if job.reply is not None:
-            reply(job.reply, self.topics.robot_guide(), ok, payload)
 
     # -- the state loop ------------------------------------------------------------------
 
