@@ -6,6 +6,8 @@
 #   {run_id}      this run's id, new per make up: record to {recordings}/{run_id}/<service>.rrd
 #   {viewer}      a live Rerun viewer's host:port (make up VIEWER=...), empty when there is none
 # `make up MODE=simulate` (launcher --engine-mode) overrides the engine's --mode below.
+# Once the stack is up the launcher keeps a warm spare of each service (imported, waiting; its
+# `preload` calls made) and restarts a service that dies from it (docs/reliability.md).
 #
 # Keys are relative to the topic prefix (pbd/...), schemas are the SCHEMA tags of
 # shared/contract. tests/services/test_launcher_manifest.py checks that every subscription and
@@ -43,6 +45,8 @@ services:
       engine/trajectory: {request: null, reply: pbd.adapted_trajectory/1}
       engine/status: {request: null, reply: pbd.engine_status/1}
     queries: [demostore/get]
+    # The launcher's warm spare of the engine loads the compiled kernels before it is needed.
+    preload: ["shared.engine.fast:available"]
 
   # The camera: with --source synthetic it renders the simulated world (deploy/perception/
   # world.yml) whose objects `pbd scene move` moves, so `make up` needs no camera. For a real

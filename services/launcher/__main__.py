@@ -93,6 +93,12 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         metavar="MIB",
         help=f"size of one recording segment (default {DEFAULT_SEGMENT_BYTES // MIB})",
     )
+    parser.add_argument(
+        "--no-spares",
+        dest="spares",
+        action="store_false",
+        help="keep no warm spare processes (a restart then starts a new interpreter)",
+    )
     parser.add_argument("--down", action="store_true", help="stop the launcher running here")
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
@@ -121,6 +127,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         viewer=args.viewer,
         engine_mode=args.engine_mode,
         env=recording_env,
+        spares=args.spares,
     )
     return config, args.down
 

@@ -75,6 +75,8 @@ class LaunchConfig:
             session the operator's; None: plain TCP as before.
         env: extra environment of every child (the recording size policy,
             ``PBD_RECORDING_CAP_MB`` and ``PBD_RECORDING_SEGMENT_MB``).
+        spares: keep a warm spare per service once the stack is up (services/launcher/
+            spare.py): a restart then skips the interpreter's start and imports.
     """
 
     endpoint: str = "tcp/127.0.0.1:7447"
@@ -88,6 +90,7 @@ class LaunchConfig:
     engine_mode: str | None = None
     identities: Path | None = None
     env: Mapping[str, str] = field(default_factory=dict)
+    spares: bool = True
 
     def identity(self, role: str) -> Path | None:
         """The identity directory of ``role`` (a process name, or ``operator``), if secure."""
@@ -161,6 +164,9 @@ class Launcher:
             self.say("second signal: killing every child")
             for child in self.children:
                 child.signal(signal.SIGKILL)
+            for slot in self.slots:
+                if slot.spare is not None:
+                    slot.spare.signal(signal.SIGKILL)
             return
         self.say(f"received {signal.Signals(signum).name}, stopping")
         self.stop.set()
@@ -182,10 +188,39 @@ class Launcher:
             args += ["--identity", str(identity)]
         return [sys.executable, "-m", str(proc.module), *args]
 
-    def _start(self, slot: Slot) -> None:
-        slot.child = Child(slot.name, self.argv(slot.proc), self.output, REPO, self._env)
+    def _start(self, slot: Slot) -> str:
+        """Start ``slot``'s service: from its warm spare if it has one, else a new process;
+        returns how (for the log)."""
+        argv = self.argv(slot.proc)
+        spare, slot.spare = slot.spare, None
+        how = "a new process"
+        if spare is not None and spare.alive():
+            try:
+                spare.activate(argv[3:])  # after: python -m <module>
+                slot.child, how = spare, "its warm spare"
+            except OSError:  # it died meanwhile: start cold
+                spare.stop(0.0)
+        if slot.child is None:
+            slot.child = Child(slot.name, argv, self.output, REPO, self._env)
         slot.started_at = time.monotonic()
         slot.restart_at = None
+        return how
+
+    def _keep_spare(self, slot: Slot) -> None:
+        """Give ``slot`` a warm spare once the stack is up and its service runs (not while a
+        restarted one is still coming up: the two would share the CPU)."""
+        if slot.spare is not None and not slot.spare.alive():
+            status = slot.spare.stop(0.0)
+            slot.spare, slot.spare_failed = None, True
+            self.say(f"{slot.name}: its warm spare exited ({describe_exit(status)}); none more")
+        ready = self.setup_done.is_set() and slot.child is not None and not slot.awaiting_token
+        if not self.config.spares or not ready or slot.spare is not None or slot.spare_failed:
+            return
+        argv = [
+            *(sys.executable, "-m", "services.launcher.spare", str(slot.proc.module)),
+            *slot.proc.preload,
+        ]
+        slot.spare = Child(slot.name, argv, self.output, REPO, self._env, spare=True)
 
     def tick(self) -> None:
         """One round of supervision: note the dead, restart those whose delay is over, and say
@@ -197,14 +232,18 @@ class Launcher:
             if slot.child is not None and not slot.child.alive():
                 self._on_death(slot, now)
             elif slot.child is None and slot.restart_at is not None and now >= slot.restart_at:
-                self._start(slot)
+                how = self._start(slot)
                 assert slot.child is not None
-                self.say(f"restarted {slot.name} (pid {slot.child.pid}, attempt {slot.failures})")
+                self.say(
+                    f"restarted {slot.name} (pid {slot.child.pid}, attempt {slot.failures}) "
+                    f"from {how}"
+                )
                 slot.awaiting_token = True
             elif slot.awaiting_token and self.alive is not None and slot.name in self.alive:
                 slot.awaiting_token = False
                 self.alive.restarting(slot.name, False)
                 self.say(f"{slot.name} is back ({now - slot.started_at:.1f} s after its start)")
+            self._keep_spare(slot)
 
     def _on_death(self, slot: Slot, now: float) -> None:
         code, ran, delay = slot.died(now, self.policy)
@@ -362,7 +401,11 @@ class Launcher:
         return 0
 
     def stop_all(self) -> None:
-        """Reverse start order: SIGTERM, SIGKILL after the timeout."""
+        """The spares, then reverse start order: SIGTERM, SIGKILL after the timeout."""
+        for slot in self.slots:
+            if slot.spare is not None:
+                slot.spare.stop(self.config.stop_timeout_s)
+                slot.spare = None
         for child in reversed(self.children):
             status = child.stop(self.config.stop_timeout_s)
             self.say(f"{child.name} stopped (status {status})")

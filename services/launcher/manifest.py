@@ -54,6 +54,8 @@ class Process:
     subscribes: Mapping[str, str] = field(default_factory=dict)
     queryables: Mapping[str, Queryable] = field(default_factory=dict)
     queries: tuple[str, ...] = ()
+    # ``module:function`` calls a warm spare makes after its imports (the engine's kernels).
+    preload: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -87,10 +89,19 @@ def _mapping(value: Any, where: str) -> dict[str, Any]:
     return {str(k): v for k, v in value.items()}
 
 
+def _preload(value: Any, where: str) -> tuple[str, ...]:
+    calls = _strings(value, where)
+    for call in calls:
+        module, sep, function = call.partition(":")
+        if not sep or not module or not function.isidentifier():
+            raise ManifestError(f"{where}: {call!r}: expected module:function")
+    return calls
+
+
 def _process(entry: Any, where: str) -> Process:
     data = _mapping(entry, where)
     known = {"name", "module", "args", "commands", "publishes", "subscribes", "queryables"}
-    known.add("queries")
+    known.update({"queries", "preload"})
     unknown = sorted(set(data) - known)
     if unknown:
         raise ManifestError(f"{where}.{unknown[0]}: unknown key (known: {sorted(known)})")
@@ -111,6 +122,7 @@ def _process(entry: Any, where: str) -> Process:
         subscribes=_mapping(data.get("subscribes"), f"{where}.subscribes"),
         queryables=queryables,
         queries=_strings(data.get("queries"), f"{where}.queries"),
+        preload=_preload(data.get("preload"), f"{where}.preload"),
     )
 
 

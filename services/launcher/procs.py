@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import json
 import os
 import signal
 import subprocess
@@ -61,14 +62,21 @@ class Child:
     """A running child process whose output lines are copied to an :class:`Output`."""
 
     def __init__(
-        self, name: str, argv: Sequence[str], output: Output, cwd: Path, env: dict[str, str]
+        self,
+        name: str,
+        argv: Sequence[str],
+        output: Output,
+        cwd: Path,
+        env: dict[str, str],
+        spare: bool = False,
     ) -> None:
         self.name = name
+        self.spare = spare  # a warm spare (services/launcher/spare.py) until :meth:`activate`
         self.proc = subprocess.Popen(
             list(argv),
             cwd=cwd,
             env=env,
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.PIPE if spare else subprocess.DEVNULL,
             stdout=subprocess.PIPE,
             stderr=subprocess.STDOUT,
             process_group=0,  # its own group: the terminal's Ctrl-C reaches the launcher only
@@ -85,6 +93,13 @@ class Child:
         assert self.proc.stdout is not None
         for raw in self.proc.stdout:
             output.line(self.name, raw.decode("utf-8", "replace"))
+
+    def activate(self, args: Sequence[str]) -> None:
+        """Make a warm spare run its service with ``args`` (one JSON line on its stdin)."""
+        assert self.spare and self.proc.stdin is not None
+        self.proc.stdin.write((json.dumps(list(args)) + "\n").encode())
+        self.proc.stdin.close()
+        self.spare = False
 
     def alive(self) -> bool:
         """Whether the process is still running."""

@@ -63,6 +63,8 @@ class Slot:
         failures: deaths in a row (reset once a child ran ``stable_after_s``).
         restart_at: monotonic time of the next start while ``child`` is None [s].
         awaiting_token: a restarted child whose liveliness token has not been seen yet.
+        spare: a warm spare of the service (imported, waiting), or None.
+        spare_failed: a spare exited by itself once: no more spares for this service.
     """
 
     proc: Process
@@ -71,6 +73,8 @@ class Slot:
     failures: int = 0
     restart_at: float | None = None
     awaiting_token: bool = False
+    spare: Child | None = None
+    spare_failed: bool = False
 
     @property
     def name(self) -> str:

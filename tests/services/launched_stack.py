@@ -6,6 +6,7 @@ Every wait has a deadline; whatever a failed test leaves running is killed.
 
 from __future__ import annotations
 
+import re
 import signal
 import socket
 import subprocess
@@ -47,15 +48,15 @@ class Up:
         return "".join(self.lines)
 
     def pid(self, service: str) -> int:
-        """The pid of the running ``python -m services.<service>`` child."""
-        for child in psutil.Process(self.proc.pid).children(recursive=True):
-            try:
-                cmdline = child.cmdline()
-            except psutil.NoSuchProcess:
-                continue
-            if f"services.{service}" in cmdline and child.status() != psutil.STATUS_ZOMBIE:
-                return int(child.pid)
-        raise LookupError(f"no running {service}; launcher output:\n{self.output()[-3000:]}")
+        """The pid of the running service, as the launcher's last start of it says (a warm
+        spare of it runs beside it under a similar command line)."""
+        starts = re.findall(rf"launcher  \| (?:re)?started {service} \(pid (\d+)", self.output())
+        if not starts:
+            raise LookupError(f"no start of {service}; launcher output:\n{self.output()[-3000:]}")
+        pid = int(starts[-1])
+        if not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE:
+            raise LookupError(f"{service} (pid {pid}) is not running:\n{self.output()[-3000:]}")
+        return pid
 
     def wait(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
         """:func:`wait_until`, failing with the tail of the launcher's output."""

@@ -43,7 +43,14 @@ class Launcher:
         return "".join(self.lines)
 
     def children(self) -> list[psutil.Process]:
-        found: list[psutil.Process] = psutil.Process(self.proc.pid).children(recursive=True)
+        """The started services, without the launcher's warm spares (none is used here)."""
+        found: list[psutil.Process] = []
+        for child in psutil.Process(self.proc.pid).children(recursive=True):
+            try:
+                if "services.launcher.spare" not in child.cmdline():
+                    found.append(child)
+            except psutil.NoSuchProcess:
+                pass
         return found
 
 

@@ -96,10 +96,10 @@ def test_a_killed_service_is_back_within_3_s_and_the_rest_keep_working(
         assert {s: up.pid(s) for s in others} == others  # nobody else was touched
         for name in SERVICES:
             wait_until(lambda n=name: answering(session, n), 5.0, f"{name} to answer")  # type: ignore[misc]
+        up.wait(lambda: f"{service} is back" in up.output()[mark:], 5.0, "the launcher's line")
         log = up.output()[mark:]
         assert f"{service} died (killed by SIGKILL)" in log
         assert re.search(rf"{service} died .*; restart attempt \d+ in \d+\.\d s", log)
-        assert f"{service} is back" in log
 
 
 def test_a_killed_hub_is_restarted_and_every_client_is_back_within_2_s(up: Up) -> None:
