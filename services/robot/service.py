@@ -1,9 +1,9 @@
 """The robot service's Zenoh adapter: a state loop, an IK worker, callbacks that return quickly.
 
 Threads and why:
-- the **state loop** polls the driver at ``rate_hz``, publishes ``RobotState``, lets the core
-  record (teaching) and check the watchdog, feeds or stops the driver, and publishes
-  ``RobotStatus`` on every change and at ``status_period_s``;
+- the **state loop** (stateloop.py) polls the driver at ``rate_hz``, publishes ``RobotState``,
+  lets the core record (teaching) and check the watchdog, feeds or stops the driver, and
+  publishes ``RobotStatus`` on every change and at ``status_period_s``;
 - the **executor**'s worker (executor.py) hands trajectories to the driver: ``execute`` solves
   IK (tens to hundreds of milliseconds), which must not block a Zenoh callback nor the state
   loop. Only the newest job is run (latest wins), and jobs queued before a stop are dropped;
@@ -25,19 +25,11 @@ import time
 import zenoh
 
 from shared.contract.codec import DecodeError, M, decode, encode
-from shared.contract.messages import (
-    AdaptedTrajectory,
-    DemonstrationMsg,
-    RobotCommand,
-    RobotState,
-)
+from shared.contract.messages import AdaptedTrajectory, DemonstrationMsg, RobotCommand
 from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.contract.session import ServiceError, request
 from shared.contract.topics import Topics
-from shared.robot import (
-    DriverState,
-    RobotDriver,
-)
+from shared.robot import RobotDriver
 from shared.robot.playback import PlaybackDriver
 from shared.service.callbacks import contained
 from shared.service.replies import Refused, declare_queryable, error_payload, payload_of, reply
@@ -46,9 +38,10 @@ from shared.service.throttle import Throttle
 
 from . import queries
 from .config import RobotConfig
-from .core import Job, RobotCore, Tick
+from .core import Job, RobotCore
 from .executor import Executor
 from .recording import RobotRecording
+from .stateloop import StateLoop
 
 log = logging.getLogger("services.robot")
 
@@ -71,18 +64,18 @@ class RobotService:
         self.recording = recording
         self.topics = Topics(config.prefix)
         self.lock = threading.Lock()
-        self._state: DriverState | None = None
-        self._stop = threading.Event()
         self._throttle = Throttle(log)
-        self._state_pub = session.declare_publisher(self.topics.robot_state())
-        self._status_pub = session.declare_publisher(self.topics.robot_status())
-        self._loop = threading.Thread(target=self._state_loop, name="robot-state")
+        state_pub = session.declare_publisher(self.topics.robot_state())
+        status_pub = session.declare_publisher(self.topics.robot_status())
+        self.loop = StateLoop(
+            core, self.lock, driver, config, state_pub, status_pub, recording, self._throttle
+        )
         self.executor = Executor(
             core,
             self.lock,
             driver,
             self._fetch_trajectory,
-            self.status,
+            self.loop.status,
             self._refuse,
             self.topics.robot_guide(),
         )
@@ -100,18 +93,14 @@ class RobotService:
         declare_queryable(s, t.robot_teach("start"), self._teach_start)
         declare_queryable(s, t.robot_teach("stop"), self._teach_stop)
         s.declare_queryable(t.robot_guide(), self._on_guide)  # the worker answers
-        self._state = self.driver.state()
-        if self.recording is not None:
-            self.recording.start()
-        self._loop.start()
+        self.loop.start()  # with the recording it feeds
         self.executor.start()
 
     def shutdown(self) -> None:
         """Stop the threads and the arm (the caller closes the session afterwards)."""
-        self._stop.set()
+        self.loop.stop()
         self.executor.shutdown()
-        if self._loop.is_alive():
-            self._loop.join(1.0)
+        self.loop.join(1.0)
         self.driver.disconnect()
         if self.recording is not None:
             self.recording.close()
@@ -207,66 +196,9 @@ class RobotService:
         except ServiceError:
             return None
 
-    # -- the state loop ------------------------------------------------------------------
-
-    def _state_loop(self) -> None:
-        while not self._stop.is_set():
-            try:
-                self._state_loop_until_stopped()
-            except Exception:  # a bug: say so and keep publishing (the driver's watchdog
-                log.exception("robot state loop failed; restarting it")  # stopped the arm)
-                self._stop.wait(0.5)
-
-    def _state_loop_until_stopped(self) -> None:
-        period = 1.0 / self.config.rate_hz
-        next_tick = time.monotonic()
-        published, last_status = -1, -float("inf")
-        while not self._stop.is_set():
-            state = self.driver.state()
-            now = time.monotonic()
-            with self.lock:
-                tick = self.core.tick(state, now)
-                refusal = self.core.error
-            if tick is Tick.TRIP:
-                self.driver.stop()
-                state = self.driver.state()
-                self._throttle.warn("watchdog", refusal or "watchdog")
-            elif tick is Tick.FEED:
-                self.driver.feed()
-            with self.lock:
-                self._state = state
-                revision = self.core.revision
-                moving = self.core.moving(state)  # the engine takes no start from a moving arm
-            msg = RobotState(
-                state.joint_positions, state.tool_pose, time.time(), state.gripper, moving
-            )
-            self._state_pub.put(encode(msg))
-            if self.recording is not None:  # hands the state over; logged at ≤ 30 Hz elsewhere
-                self.recording.offer(state, msg.source_time)
-            if revision != published or now - last_status >= self.config.status_period_s:
-                self._publish_status()
-                published, last_status = revision, now
-            next_tick += period
-            if next_tick < time.monotonic() - period:
-                next_tick = time.monotonic()  # fell behind (a loaded machine): no burst
-            self._stop.wait(max(0.0, next_tick - time.monotonic()))
-
-    # -- helpers -------------------------------------------------------------------------
-
     def status(self) -> RobotStatus:
         """The status now, from the last measurement."""
-        with self.lock:
-            return self.core.status(self._state, time.time())
-
-    def _publish_status(self) -> None:
-        """Publish the status; one that cannot be built is a throttled warning (the queryable
-        answers why), and the state loop goes on at its rate."""
-        try:
-            status = self.status()
-        except Exception as exc:
-            self._throttle.warn("status", one_line(f"cannot build the status: {exc}"))
-            return
-        self._status_pub.put(encode(status))
+        return self.loop.status()
 
     def _refuse(self, kind: str, message: str) -> None:
         with self.lock:
