@@ -9,7 +9,7 @@ Threads and why:
 - the **control** worker (control.py) answers ``load`` queries, which query the demostore, and
   resumes a restarted engine's demonstration and scene (memory.py);
 - the ``scene``, ``trajectory`` and ``status`` queryables answer at once from the core, under
-  the lock.
+  the lock (answers.py).
 One lock guards the :class:`EngineCore` and the :class:`EngineRecording`; the worker holds it
 for one chunk at a time, and the recording logs each step inside that chunk (recording.py).
 """
@@ -19,18 +19,17 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections.abc import Callable
 
 import zenoh
 
-from shared.contract.codec import Message, encode
 from shared.contract.topics import Topics
 from shared.engine.simulation import prepare_kernels
 from shared.service.callbacks import contained
-from shared.service.replies import Refused, declare_queryable
+from shared.service.replies import declare_queryable
 from shared.service.runtime import run_client
 from shared.service.throttle import Throttle
 
+from .answers import late_answers
 from .config import EngineConfig
 from .control import Engine, EngineControl
 from .core import EngineCore
@@ -75,13 +74,8 @@ class EngineService:
         robot_sub = s.declare_subscriber(t.robot_state(), zenoh.handlers.RingChannel(1))
         # Late joiners: the current scene, and the current trajectory and status on the keys
         # they are published on.
-        answers: list[tuple[str, Callable[[], Message | None]]] = [
-            (t.engine_scene(), self.core.current_scene),
-            (t.adapted_trajectory(), lambda: self.core.trajectory(time.time())),
-            (t.engine_status(), lambda: self.core.status(time.time())),
-        ]
-        for key, build in answers:
-            declare_queryable(s, key, self._answer(key, build))
+        for key, handle in late_answers(self.core, self.lock, t):
+            declare_queryable(s, key, handle)
         self.worker.start(robot_sub)
         self.control.start()
 
@@ -96,21 +90,6 @@ class EngineService:
 
     def _on_scene(self, sample: zenoh.Sample) -> None:  # a Zenoh thread: return quickly
         self.worker.scenes.put(sample.payload.to_bytes())
-
-    def _answer(self, key: str, build: Callable[[], Message | None]) -> Callable[[bytes], bytes]:
-        """A late joiner's answer: ``build()`` under the lock; one that fails to build is an
-        error reply naming why (shared.service.answer), never silence."""
-
-        def handle(_payload: bytes) -> bytes:
-            with self.lock:
-                msg = build()
-                loaded = self.core.demo_name is not None
-            if msg is None:
-                what = "no scene yet" if loaded else "no demonstration loaded"
-                raise Refused("not_found", f"{key}: {what}")
-            return encode(msg)
-
-        return handle
 
 
 def run(config: EngineConfig, stop: threading.Event) -> None:
