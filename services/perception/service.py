@@ -9,7 +9,7 @@ Threads and why:
 - with ``--source synthetic`` the ``sim/world`` and ``sim/world/set`` queryables read and move
   the simulated objects (:class:`~.simworld.SimWorld` has its own lock), and the process also
   declares the ``simworld`` liveliness token, by which ``pbd scene move`` knows to move the
-  simulated object instead of publishing a scene itself.
+  simulated object instead of publishing a scene itself (worldqueries.py).
 """
 
 from __future__ import annotations
@@ -19,22 +19,22 @@ import threading
 
 import zenoh
 
-from shared.contract.codec import DecodeError, decode, encode
-from shared.contract.messages import AdaptedTrajectory, EngineStatus, SceneUpdate
+from shared.contract.codec import DecodeError, decode
+from shared.contract.messages import AdaptedTrajectory, EngineStatus
 from shared.contract.topics import Topics
 from shared.perception.sources import FrameSource
 from shared.service.callbacks import contained
-from shared.service.replies import Refused, declare_queryable
+from shared.service.replies import declare_queryable
 from shared.service.runtime import run_client
-from shared.service.text import one_line
 from shared.service.throttle import Throttle
 
 from .config import PerceptionConfig
 from .core import PerceptionCore
 from .frames import FrameWorker
 from .recording import PerceptionRecording
-from .simworld import SimWorld, UnknownObject
+from .simworld import SimWorld
 from .sources import SourceSpec
+from .worldqueries import describe, world_handlers
 
 log = logging.getLogger("services.perception")
 
@@ -75,8 +75,8 @@ class PerceptionService:
             on_trajectory = contained("engine/trajectory", self._on_trajectory, throttle)
             s.declare_subscriber(t.adapted_trajectory(), on_trajectory)
         if self.world is not None:
-            declare_queryable(s, t.sim_world(), self._world)
-            declare_queryable(s, t.sim_world_set(), self._world_set)
+            for key, handle in world_handlers(self.world, t):
+                declare_queryable(s, key, handle)
         self.worker.start()
 
     def shutdown(self, timeout_s: float = 1.5) -> None:
@@ -104,28 +104,6 @@ class PerceptionService:
         except DecodeError:
             return
 
-    def _world(self, _payload: bytes) -> bytes:
-        assert self.world is not None
-        return encode(self.world.snapshot())
-
-    def _world_set(self, payload: bytes) -> bytes:
-        """Move the simulated objects; a bad request is refused, anything else answered as
-        ``internal`` (shared.service.replies.answer): every query gets an answer."""
-        assert self.world is not None
-        key = self.topics.sim_world_set()
-        try:
-            world = self.world.place(decode(payload, SceneUpdate))
-        except UnknownObject as exc:
-            raise Refused("bad_request", f"{key}: {exc}") from None
-        log.info("simulated world %d: %s", world.seq, one_line(_describe(world)))
-        return encode(world)
-
-
-def _describe(scene: SceneUpdate) -> str:
-    return ", ".join(
-        f"{r.id} at ({r.pose[0]:.3f}, {r.pose[1]:.3f}, {r.pose[2]:.3f})" for r in scene.references
-    )
-
 
 def run(
     config: PerceptionConfig,
@@ -145,7 +123,7 @@ def run(
         return PerceptionService(core, source, spec, session, config, world, recording)
 
     def ready() -> str:
-        return "" if world is None else f"; simulated world: {_describe(world.snapshot())}"
+        return "" if world is None else f"; simulated world: {describe(world.snapshot())}"
 
     log.info("perception: %s", spec)
     tokens = ("perception",) if world is None else ("perception", "simworld")
