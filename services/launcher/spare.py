@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import os
 import runpy
 import sys
 
@@ -31,6 +32,8 @@ def main(argv: list[str]) -> int:
     for call in argv[1:]:
         name, _, function = call.partition(":")
         getattr(importlib.import_module(name), function)()
+    # In the launcher's log (prefixed with the service's name): a restart is quick from now on.
+    print(f"warm spare ready (pid {os.getpid()})", flush=True)
     line = sys.stdin.readline()
     if not line.strip():
         return 0  # the launcher is stopping: never activated

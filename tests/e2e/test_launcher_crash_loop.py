@@ -36,7 +36,7 @@ def test_the_backoff_doubles_up_to_its_cap_and_resets_after_a_stable_run() -> No
 def test_a_crash_loop_is_bounded_and_visible(tmp_path: Path) -> None:
     manifest = tmp_path / "flaky.yaml"
     manifest.write_text(MANIFEST)
-    with launched(tmp_path / "recordings", "--manifest", str(manifest)) as up:
+    with launched(tmp_path / "recordings", "--manifest", str(manifest), spares=0) as up:
         up.wait(lambda: "restart attempt 4 in 0.8 s" in up.output(), 60.0, "four failures")
         out = up.output()
         delays = [

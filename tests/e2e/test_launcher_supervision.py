@@ -17,6 +17,7 @@ from launched_stack import (
     PBD,
     PROBES,
     SERVICES,
+    SPARES,
     TOKENS,
     TOPICS,
     Up,
@@ -34,7 +35,7 @@ from shared.contract.session import request
 
 @pytest.fixture(scope="module")
 def up(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Up]:
-    with launched(tmp_path_factory.mktemp("supervised") / "recordings") as stack:
+    with launched(tmp_path_factory.mktemp("supervised") / "recordings", spares=SPARES) as stack:
         yield stack
 
 
@@ -78,6 +79,7 @@ def test_a_killed_service_is_back_within_3_s_and_the_rest_keep_working(
 ) -> None:
     with watching(up) as (session, tokens):
         others = {s: up.pid(s) for s in SERVICES if s != service}
+        up.await_spare(service)
         mark = len(up.output())
         killed_at = time.monotonic()
         old = up.kill(service)
@@ -105,6 +107,7 @@ def test_a_killed_service_is_back_within_3_s_and_the_rest_keep_working(
 def test_a_killed_hub_is_restarted_and_every_client_is_back_within_2_s(up: Up) -> None:
     with watching(up) as (session, tokens):
         clients = {s: up.pid(s) for s in SERVICES}
+        up.await_spare("hub")
         killed_at = time.monotonic()
         up.kill("hub")
         wait_until(lambda: tokens.gone("demostore"), 5.0, "the hub's loss to be seen")

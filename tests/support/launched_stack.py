@@ -33,6 +33,8 @@ UP_TIMEOUT_S = 240.0  # [s] five interpreters and a cold engine load (compiling)
 TOPICS = Topics()
 #: Every liveliness token of the launched stack (perception also declares ``simworld``).
 TOKENS = ("hub", "demostore", "engine", "perception", "simworld", "robot")
+#: The warm spares of the launched stack once it is up: one per started process.
+SPARES = 5
 
 
 @dataclass
@@ -58,6 +60,16 @@ class Up:
             raise LookupError(f"{service} (pid {pid}) is not running:\n{self.output()[-3000:]}")
         return pid
 
+    def spares_ready(self, service: str) -> int:
+        """How many warm spares of ``service`` have said they are ready so far."""
+        return self.output().count(f"{service:<10}| warm spare ready")
+
+    def await_spare(self, service: str) -> None:
+        """Wait until ``service`` has an unused warm spare (each restart uses one; the next is
+        ready seconds later): a restart is quick from then on."""
+        used = self.output().count(f"restarted {service} (")
+        self.wait(lambda: self.spares_ready(service) > used, 60.0, f"a spare of {service}")
+
     def wait(self, condition: Callable[[], bool], timeout_s: float, what: str) -> None:
         """:func:`wait_until`, failing with the tail of the launcher's output."""
         try:
@@ -73,8 +85,9 @@ class Up:
 
 
 @contextmanager
-def launched(recordings: Path, *extra: str, scheme: str = "tcp") -> Iterator[Up]:
-    """Start the launcher and wait for its ``up:`` line; Ctrl-C it (and check it stops) after.
+def launched(recordings: Path, *extra: str, scheme: str = "tcp", spares: int = 0) -> Iterator[Up]:
+    """Start the launcher and wait for its ``up:`` line and for ``spares`` warm spares to be
+    ready (:data:`SPARES`: one per started process); Ctrl-C it (and check it stops) after.
     ``scheme`` is the hub endpoint's protocol (``tls`` with ``--identities``)."""
     endpoint = f"{scheme}/127.0.0.1:{free_port()}"
     proc = subprocess.Popen(
@@ -93,6 +106,7 @@ def launched(recordings: Path, *extra: str, scheme: str = "tcp") -> Iterator[Up]
     threading.Thread(target=lambda: up.lines.extend(stdout), daemon=True).start()
     try:
         wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
+        up.wait(lambda: up.output().count("| warm spare ready") >= spares, 60.0, "the spares")
         yield up
         proc.send_signal(signal.SIGINT)
         assert proc.wait(60.0) == 0, up.output()[-3000:]
