@@ -7,7 +7,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: help venv test soak test-hosts unit lint types bench eval lock clean up down logs replay certs
+.PHONY: help venv test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -31,13 +31,19 @@ $(KERNELS): $(STAMP) shared/engine/fast.py
 	$(BIN)/python -m shared.engine.warm
 	@touch $(KERNELS)
 
-test: $(STAMP) lint types unit ## Lint, type-check and run the whole test suite
+test: $(STAMP) lint types unit integration e2e ## Lint, type-check and run the three test levels
 
-unit: $(STAMP) $(KERNELS) ## Run the test suite only
-	$(BIN)/pytest
+unit: $(STAMP) $(KERNELS) ## Unit tests: pure functions, cores and handlers; no sockets, no processes (< 30 s)
+	$(BIN)/pytest tests/unit
+
+integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time
+	$(BIN)/pytest tests/integration
+
+e2e: $(STAMP) $(KERNELS) ## End-to-end tests: the launched stack driven by pbd
+	$(BIN)/pytest tests/e2e
 
 # PBD_FUZZ_EXAMPLES: payloads per key of the property-based fuzzing (the default run uses fewer).
-soak: $(STAMP) ## The long fault and flood runs (~15 min): kills, store crashes, 1 kHz scenes, fuzzing
+soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~15 min): kills, store crashes, 1 kHz scenes, fuzzing
 	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
 test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable (PLAIN=1: plain TCP)

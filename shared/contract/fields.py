@@ -29,6 +29,9 @@ from .limits import MAX_DEPTH, MAX_ID, MAX_INT, MAX_NAME
 from .limits import MAX_SAMPLES as MAX_SAMPLES  # re-exported: their home is limits
 from .limits import MAX_STRING as MAX_STRING
 
+#: Characters of a refused value quoted in its error text.
+SHOWN = 40
+
 Array = NDArray[np.float64]
 T = TypeVar("T")
 
@@ -105,6 +108,17 @@ def _char(c: str) -> str:
     """A character as the operator can read it even when it does not print: ``U+202E (…)``."""
     label = unicodedata.name(c, "")
     return f"U+{ord(c):04X}" + (f" ({label})" if label else "")
+
+
+def choice(value: Any, options: tuple[str, ...], path: str) -> str:
+    """One of ``options``. A refusal quotes at most :data:`SHOWN` characters of what came: the
+    value is the sender's, and a 16 KiB string must not become a 16 KiB error line."""
+    if not isinstance(value, str) or value not in options:
+        shown = repr(value)
+        if len(shown) > SHOWN:
+            shown = shown[:SHOWN] + "…"
+        raise InvalidMessage(f"{path}: {shown} is not one of {', '.join(options)}")
+    return value
 
 
 def real(value: Any, path: str, *, minimum: float | None = None) -> float:

@@ -227,11 +227,7 @@ class ReferenceState:
 
     def __post_init__(self) -> None:
         _set(self, "id", f.ident(self.id, "id"))
-        if self.state not in self.STATES:
-            raise InvalidMessage(
-                f"reference {self.id!r} state: {self.state!r} is not one of "
-                f"{', '.join(self.STATES)}"
-            )
+        _set(self, "state", f.choice(self.state, self.STATES, f"reference {self.id!r} state"))
         if self.since is not None:
             _set(self, "since", f.real(self.since, f"reference {self.id!r} since", minimum=0.0))
         _set(self, "start", f.real(self.start, f"reference {self.id!r} start"))
@@ -322,8 +318,7 @@ class EngineStatus:
     references: tuple[ReferenceState, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.state not in self.STATES:
-            raise InvalidMessage(f"state: {self.state!r} is not one of {', '.join(self.STATES)}")
+        _set(self, "state", f.choice(self.state, self.STATES, "state"))
         if self.demo_name is not None:
             _set(self, "demo_name", f.name(self.demo_name, "demo_name"))
         _set(self, "iteration", f.integer(self.iteration, "iteration"))
@@ -396,8 +391,7 @@ class RobotCommand:
     trajectory_seq: int | None = None  # its AdaptedTrajectory.seq, None: not stamped or not known
 
     def __post_init__(self) -> None:
-        if self.action not in self.ACTIONS:
-            raise InvalidMessage(f"action: {self.action!r} is not one of {', '.join(self.ACTIONS)}")
+        _set(self, "action", f.choice(self.action, self.ACTIONS, "action"))
         _set(self, "seq", f.integer(self.seq, "seq"))
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         if self.action == "execute" and (self.demo_name is None or self.scene_seq is None):
@@ -429,6 +423,5 @@ class ErrorReply:
     message: str
 
     def __post_init__(self) -> None:
-        if self.code not in self.CODES:
-            raise InvalidMessage(f"code: {self.code!r} is not one of {', '.join(self.CODES)}")
+        _set(self, "code", f.choice(self.code, self.CODES, "code"))
         _set(self, "message", f.text(self.message, "message", allow_empty=True))

@@ -70,10 +70,9 @@ class RobotStatus:
     end_pose: Array | None = None  # (7,) the executed trajectory's last pose, world frame
 
     def __post_init__(self) -> None:
-        if self.motion not in self.MOTIONS:
-            raise InvalidMessage(f"motion: {self.motion!r} is not one of {', '.join(self.MOTIONS)}")
-        if self.task is not None and self.task not in self.TASKS:
-            raise InvalidMessage(f"task: {self.task!r} is not one of {', '.join(self.TASKS)}")
+        _set(self, "motion", f.choice(self.motion, self.MOTIONS, "motion"))
+        if self.task is not None:
+            _set(self, "task", f.choice(self.task, self.TASKS, "task"))
         _set(self, "source_time", f.real(self.source_time, "source_time", minimum=0.0))
         _set(self, "backend", f.text(self.backend, "backend"))
         for name in ("demo_name", "teaching"):

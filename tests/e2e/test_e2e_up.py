@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import psutil
 import pytest
-from engine_stack import TOPICS, Collector, example, target_error
+from engine_stack import TOPICS, Collector
+from scenes import example, target_error
 from scipy.spatial.transform import Rotation
 from service_procs import REPO, START_TIMEOUT_S, client_session, free_port, wait_until
 

@@ -12,15 +12,8 @@ import math
 from pathlib import Path
 
 import numpy as np
-from engine_stack import (
-    TOPICS,
-    Collector,
-    example,
-    moved_scene,
-    publish_scene,
-    running_stack,
-    store_and_load,
-)
+from engine_stack import TOPICS, Collector, publish_scene, running_stack, store_and_load
+from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, start
 
 from services.robot.guide import READY_POSE

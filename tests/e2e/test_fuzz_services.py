@@ -24,16 +24,10 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from engine_stack import (
-    Collector,
-    Stack,
-    example,
-    moved_scene,
-    running_stack,
-    store_and_load,
-)
+from engine_stack import Collector, Stack, running_stack, store_and_load
 from hostile_payloads import known_attacks, payloads
 from hypothesis import HealthCheck, Phase, given, settings
+from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, Service, start, wait_until
 
 from services.launcher.manifest import load_manifest

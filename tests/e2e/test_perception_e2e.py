@@ -15,8 +15,9 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from engine_stack import Collector, Stack, example, running_stack, store_and_load
-from engine_stack import target_error as grip_error
+from engine_stack import Collector, Stack, running_stack, store_and_load
+from scenes import example
+from scenes import target_error as grip_error
 from scipy.spatial.transform import Rotation
 from service_procs import START_TIMEOUT_S, start, wait_until
 

@@ -7,15 +7,9 @@ import signal
 from pathlib import Path
 
 import numpy as np
-from engine_stack import (
-    Collector,
-    example,
-    moved_scene,
-    publish_scene,
-    running_stack,
-    store_and_load,
-)
+from engine_stack import Collector, publish_scene, running_stack, store_and_load
 from recording_readback import entity_paths, recording_ids, rows, strip_points
+from scenes import example, moved_scene
 from service_procs import wait_until
 
 from shared.contract.messages import AdaptedTrajectory

@@ -14,15 +14,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
-from engine_stack import (
-    TOPICS,
-    Collector,
-    example,
-    moved_scene,
-    publish_scene,
-    running_stack,
-    store_and_load,
-)
+from engine_stack import TOPICS, Collector, publish_scene, running_stack, store_and_load
+from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, start
 
 from shared.cli.main import main as pbd

@@ -15,11 +15,11 @@ import numpy as np
 import psutil
 import pytest
 import zenoh
-from engine_stack import example, moved_scene
 from launched_stack import (
     BACK_S,
     HUB_CLIENTS_BACK_S,
     SERVICES,
+    SPARES,
     TOKENS,
     TOPICS,
     Up,
@@ -29,6 +29,7 @@ from launched_stack import (
     tokens_of,
     watching,
 )
+from scenes import example, moved_scene
 from service_procs import wait_until
 
 from shared.contract.codec import encode
@@ -49,7 +50,9 @@ CAP_MIB, SEGMENT_MIB = 8, 2  # a small policy: 60 s of flood (~15 MB) runs into 
 def up(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Up]:
     folder = tmp_path_factory.mktemp("soak") / "recordings"
     with launched(
-        folder, "--recording-cap", str(CAP_MIB), "--recording-segment", str(SEGMENT_MIB)
+        folder,
+        *("--recording-cap", str(CAP_MIB), "--recording-segment", str(SEGMENT_MIB)),
+        spares=SPARES,
     ) as stack:
         yield stack
 
@@ -59,6 +62,7 @@ def test_every_service_killed_several_times_comes_back(up: Up) -> None:
     with watching(up) as (session, tokens):
         for _ in range(ROUNDS):
             for service in SERVICES:
+                up.await_spare(service)  # a restart is quick once its new spare is ready
                 killed_at = time.monotonic()
                 up.kill(service)
                 wait_until(lambda s=service: tokens.gone(s), 2.0, f"{service}'s token to go")  # type: ignore[misc]
@@ -68,6 +72,7 @@ def test_every_service_killed_several_times_comes_back(up: Up) -> None:
                 back[service].append(max(tokens.since[t] for t in tokens_of(service)) - killed_at)
                 for name in SERVICES:
                     up.wait(lambda n=name: answering(session, n), 10.0, f"{name} to answer")  # type: ignore[misc]
+            up.await_spare("hub")
             up.kill("hub")
             wait_until(lambda: tokens.gone("demostore"), 5.0, "the hub's loss to be seen")
             wait_until(lambda: port_open(up.endpoint), 10.0, "the hub's port")

@@ -16,14 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from engine_stack import (
-    TOPICS,
-    Collector,
-    example,
-    publish_scene,
-    running_stack,
-    store_and_load,
-)
+from engine_stack import TOPICS, Collector, publish_scene, running_stack, store_and_load
+from scenes import example
 from service_procs import START_TIMEOUT_S, free_port, start
 
 from shared.cli.main import main as pbd

@@ -15,12 +15,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-import numpy as np
 import pytest
 import zenoh
-from scipy.spatial.transform import Rotation
 from service_procs import (
-    REPO,
     START_TIMEOUT_S,
     Service,
     client_session,
@@ -36,23 +33,14 @@ from shared.contract.messages import (
     AdaptedTrajectory,
     DemonstrationMsg,
     EngineStatus,
-    ReferenceEntry,
     SceneUpdate,
 )
 from shared.contract.session import has_subscribers, request, wait_for_token
 from shared.contract.topics import Topics
 from shared.engine.model import Demonstration
-from shared.engine.pose import pose_compose, relative_pose
-from shared.formats import read_demonstration
 
-EXAMPLE = REPO / "shared" / "examples" / "pick_place.json"
 TOPICS = Topics()
 T = TypeVar("T")
-
-
-def example() -> Demonstration:
-    """The bundled pick-and-place demonstration (291 samples; references cup and tray)."""
-    return read_demonstration(EXAMPLE)
 
 
 @dataclass
@@ -163,20 +151,6 @@ class Collector:
         return self.wait(pick, timeout_s, f"a converged trajectory for scene {seq}")
 
 
-def moved_scene(
-    demo: Demonstration, ref_id: str, xyz: Sequence[float], yaw_deg: float, seq: int
-) -> SceneUpdate:
-    """The demonstrated scene with ``ref_id`` at ``xyz`` [m], upright, turned ``yaw_deg``."""
-    refs = []
-    for ref in demo.references:
-        pose = ref.pose
-        if ref.id == ref_id:
-            quat = Rotation.from_euler("z", yaw_deg, degrees=True).as_quat()
-            pose = np.concatenate((np.asarray(xyz, dtype=np.float64), quat))
-        refs.append(ReferenceEntry(ref.id, pose, ref.radius))
-    return SceneUpdate(tuple(refs), time.time(), seq)
-
-
 def publish(session: zenoh.Session, payloads: Sequence[bytes], **options: Any) -> None:
     """Publish ``payloads`` on the scene key once the engine's subscriber is routed to us."""
     publisher = session.declare_publisher(TOPICS.scene_update(), **options)
@@ -191,16 +165,3 @@ def publish(session: zenoh.Session, payloads: Sequence[bytes], **options: Any) -
 def publish_scene(session: zenoh.Session, scene: SceneUpdate) -> None:
     """Publish one scene update."""
     publish(session, [encode(scene)])
-
-
-def target_error(
-    demo: Demonstration, ref_id: str, ref_now: np.ndarray, poses: np.ndarray, near_m: float = 0.025
-) -> float:
-    """Largest distance [m] of the samples the demonstration had within ``near_m`` of ``ref_id``
-    from where they belong relative to the reference's new pose ``ref_now``."""
-    ref = demo.reference(ref_id)
-    near = np.flatnonzero(np.linalg.norm(demo.poses[:, :3] - ref.pose[:3], axis=1) < near_m)
-    assert near.size >= 3, "the check needs samples at the reference"
-    assert poses.shape == demo.poses.shape
-    want = pose_compose(ref_now, relative_pose(ref.pose, demo.poses[near]))
-    return float(np.max(np.linalg.norm(poses[near, :3] - want[:, :3], axis=1)))

@@ -1,4 +1,7 @@
-"""Fixtures for tests over real Zenoh (helpers in service_procs.py)."""
+"""Fixtures of the integration and end-to-end tests over real Zenoh: a hub, client sessions, service
+subprocesses, and the compiled kernels in the cache before any engine starts (helpers in
+service_procs.py). tests/integration/conftest.py and tests/e2e/conftest.py take them from here:
+unit tests never load them (nor Zenoh)."""
 
 from __future__ import annotations
 

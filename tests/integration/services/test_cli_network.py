@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from engine_stack import EXAMPLE, TOPICS, Stack, example, running_stack, target_error
+from engine_stack import TOPICS, Stack, running_stack
+from scenes import EXAMPLE, example, target_error
 from service_procs import REPO, free_port
 
 from shared.cli.main import main

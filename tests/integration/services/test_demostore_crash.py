@@ -30,7 +30,7 @@ def write_until_killed(db: Path, acks_wanted: int) -> list[int]:
     writer = subprocess.Popen(
         [
             sys.executable,
-            str(Path(__file__).with_name("demostore_writer.py")),
+            str(Path(__file__).resolve().parents[2] / "support" / "demostore_writer.py"),
             str(db),
             str(SAMPLES),
         ],

@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 import zenoh
-from engine_stack import TOPICS, Collector, example, moved_scene, publish_scene, store_and_load
+from engine_stack import TOPICS, Collector, publish_scene, store_and_load
+from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
 
 from shared.contract.messages import EngineStatus

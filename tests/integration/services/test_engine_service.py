@@ -17,14 +17,12 @@ from engine_stack import (
     TOPICS,
     Collector,
     Stack,
-    example,
-    moved_scene,
     publish,
     publish_scene,
     running_stack,
     store_and_load,
-    target_error,
 )
+from scenes import example, moved_scene, target_error
 from service_procs import START_TIMEOUT_S, client_session, start, wait_until
 
 from shared.contract.codec import encode

@@ -42,7 +42,7 @@ from shared.robot import DriverState
 from shared.robot.driver import Motion
 
 TOPICS = Topics()
-DEPLOY = Path(__file__).resolve().parents[2] / "deploy" / "perception"
+DEPLOY = Path(__file__).resolve().parents[3] / "deploy" / "perception"
 F32_TOL = 1e-3  # [m] or [px]: float32 values of a few hundred pixels / a metre
 
 

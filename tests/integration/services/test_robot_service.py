@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import zenoh
-from engine_stack import example
+from scenes import example
 from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
 
 from services.robot.guide import READY_POSE

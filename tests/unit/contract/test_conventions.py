@@ -27,7 +27,7 @@ from shared.perception.errors import PerceptionError
 from shared.perception.extrinsics import pose_value
 from shared.robot.errors import InvalidTrajectory, RobotError
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 
 
 def with_length(length: float) -> list[float]:

@@ -221,7 +221,7 @@ print(before == [len(k.signatures) for k in kernels], before)
 def test_the_warm_up_compiles_every_kernel_version_a_simulation_uses() -> None:
     # A version compiled after the warm-up would be a compilation of seconds inside the engine's
     # first load, which make up's setup gives 10 s.
-    root = Path(__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]
     done = subprocess.run(
         [sys.executable, "-c", _AFTER_WARM_UP],
         cwd=root,

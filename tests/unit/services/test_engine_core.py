@@ -6,7 +6,7 @@ import threading
 
 import numpy as np
 import pytest
-from engine_stack import example, moved_scene, target_error
+from scenes import example, moved_scene, target_error
 
 from services.engine.core import EngineCore
 from services.engine.latest import LatestSlot, RateLimiter

@@ -6,7 +6,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
-from engine_stack import example, moved_scene
+from scenes import example, moved_scene
 
 from services.engine.core import EngineCore
 from shared.contract.codec import decode, encode

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from engine_stack import example, moved_scene
+from scenes import example, moved_scene
 from scipy.spatial.transform import Rotation
 
 from services.engine.core import START_TOLERANCE_M, EngineCore, start_moved

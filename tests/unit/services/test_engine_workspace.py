@@ -12,7 +12,7 @@ import time
 
 import numpy as np
 import pytest
-from engine_stack import example, moved_scene
+from scenes import example, moved_scene
 
 from services.engine.__main__ import parse_args
 from services.engine.core import EngineCore
