@@ -13,12 +13,9 @@ from collections.abc import Callable
 
 from shared.contract.codec import Message, encode
 from shared.contract.topics import Topics
-from shared.service.replies import Refused
+from shared.service.replies import Handler, Refused
 
 from .core import EngineCore
-
-#: A queryable's handler: the request's payload in, the reply's payload out.
-Handler = Callable[[bytes], bytes]
 
 
 def late_answers(

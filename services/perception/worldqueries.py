@@ -9,20 +9,16 @@ its own lock, so the handlers need none.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable
 
 from shared.contract.codec import decode, encode
 from shared.contract.messages import SceneUpdate
 from shared.contract.topics import Topics
-from shared.service.replies import Refused
+from shared.service.replies import Handler, Refused
 from shared.service.text import one_line
 
 from .simworld import SimWorld, UnknownObject
 
 log = logging.getLogger("services.perception")
-
-#: A queryable's handler: the request's payload in, the reply's payload out.
-Handler = Callable[[bytes], bytes]
 
 
 def world_handlers(world: SimWorld, topics: Topics) -> list[tuple[str, Handler]]:
