@@ -28,6 +28,7 @@ from shared.contract.topics import DEFAULT_PREFIX, Topics
 from shared.security.audit import RefusalAudit, audit_refusals
 from shared.security.exposure import exposed_plain
 from shared.security.profiles import retarget_prefix
+from shared.security.refusals import SUMMARY_PERIOD_S
 
 log = logging.getLogger("services.hub")
 
@@ -112,6 +113,9 @@ def run(config: HubConfig, stop: threading.Event) -> None:
             zconf.get_json("listen/endpoints"),
             "" if config.identity is None else " (TLS, mutual authentication, access control)",
         )
-        stop.wait()
+        # The refusal log's summaries of what it did not log one by one, at their period.
+        while not stop.wait(SUMMARY_PERIOD_S if audit is not None else None):
+            for summary in audit.due() if audit is not None else ():
+                log.warning("%s", summary.line())
         log.info("hub stopping")
     log.info("hub stopped")

@@ -12,9 +12,11 @@ message that really arrived:
 - ``Using cached result: <zid> is unauthorized to <Action> (ingress) on <key>`` (the zid is
   then named by the hub's own session log: :meth:`RefusalAudit.know`).
 
-Each (identity, action, key) is logged once; everything else of Zenoh's log that is not an
-access-control TRACE line passes through unchanged. Egress denials are not refusals of a
-sender (egress only decides what a client receives, and the hub's rules let everything out).
+Each (identity, action, key) is logged once, within a bound per identity and action beyond
+which a periodic summary counts the rest (:mod:`shared.security.refusals`); everything else
+of Zenoh's log that is not an access-control TRACE line passes through unchanged. Egress
+denials are not refusals of a sender (egress only decides what a client receives, and the
+hub's rules let everything out).
 """
 
 from __future__ import annotations
@@ -22,12 +24,11 @@ from __future__ import annotations
 import logging
 import re
 import threading
-from dataclasses import dataclass
+import time
+from collections.abc import Callable
 
 from .capture import capture_stdout
-
-#: Most distinct refusals logged: a client sending to ever new keys must not flood the log.
-MAX_LOGGED = 1000
+from .refusals import Refusal, RefusalLog, Summary
 
 #: Zenoh's module whose TRACE lines carry the decisions.
 ACL_TARGET = "zenoh::net::routing::interceptor::access_control"
@@ -65,30 +66,14 @@ def action_words(action: str) -> str:
     return action.lower()
 
 
-@dataclass(frozen=True)
-class Refusal:
-    """One denied message: who (common name, or the zid when unknown), what, where."""
-
-    identity: str
-    zid: str
-    action: str
-    key: str
-
-    def line(self) -> str:
-        """The log line (without the logger's prefix)."""
-        return (
-            f"refused: {self.identity} may not {self.action} on {self.key} "
-            f"(zid {self.zid}; logged once per identity, action and key)"
-        )
-
-
 class RefusalAudit:
-    """Turns Zenoh's access-control log lines into first-time :class:`Refusal` s."""
+    """Turns Zenoh's access-control log lines into first-time :class:`Refusal` s, and
+    :class:`Summary` s of those beyond the bound; ``clock`` gives Unix time [s]."""
 
-    def __init__(self) -> None:
+    def __init__(self, clock: Callable[[], float] = time.time) -> None:
         self._names: dict[str, str] = {}  # zid → common name, from the hub's session log
         self._caching: dict[str, str] = {}  # thread → key of the precomputation under way
-        self._seen: set[tuple[str, str, str]] = set()
+        self._log = RefusalLog(clock)
         self._lock = threading.Lock()
 
     def know(self, zid: str, identity: str) -> None:
@@ -102,8 +87,8 @@ class RefusalAudit:
         plain = _ANSI.sub("", line)
         return ACL_TARGET in plain and (" TRACE " in plain or " DEBUG " in plain)
 
-    def feed(self, raw: str) -> Refusal | None:
-        """The refusal ``raw`` reports for the first time, if any."""
+    def feed(self, raw: str) -> Refusal | Summary | None:
+        """The refusal ``raw`` reports for the first time, or a summary now due, if any."""
         line = _ANSI.sub("", raw).rstrip()
         if ACL_TARGET not in line or " TRACE " not in line:
             return None
@@ -126,18 +111,17 @@ class RefusalAudit:
                 return None
             return self._first(decision)
 
-    def _first(self, decision: re.Match[str]) -> Refusal | None:
+    def due(self) -> list[Summary]:
+        """The summaries due now (call every :data:`~shared.security.refusals.SUMMARY_PERIOD_S`)."""
+        with self._lock:
+            return self._log.due()
+
+    def _first(self, decision: re.Match[str]) -> Refusal | Summary | None:
         zid = decision["zid"]
         cn = _CN.search(decision["subject"] or "")
         identity = cn.group(1) if cn else self._names.get(zid, "an unknown identity")
         refusal = Refusal(identity, zid, action_words(decision["action"]), decision["key"])
-        key = (identity, refusal.action, refusal.key)
-        if key in self._seen or len(self._seen) > MAX_LOGGED:
-            return None
-        self._seen.add(key)
-        if len(self._seen) > MAX_LOGGED:  # one last line says that the log stops here
-            return Refusal(identity, zid, "anything more: not logged", f"after {MAX_LOGGED}")
-        return refusal
+        return self._log.admit(refusal)
 
 
 def audit_log_filter(rust_log: str) -> str:
