@@ -31,6 +31,7 @@ from service_procs import REPO, wait_until
 
 from shared.contract.messages import EngineStatus
 from shared.contract.session import request
+from shared.recording.segments import segments
 
 
 @pytest.fixture(scope="module")
@@ -101,6 +102,11 @@ def test_a_killed_service_is_back_within_3_s_and_the_rest_keep_working(
         up.wait(lambda: f"{service} is back" in up.output()[mark:], 5.0, "the launcher's line")
         log = up.output()[mark:]
         assert f"{service} died (killed by SIGKILL)" in log
+        assert re.search(rf"restarted {service} \(pid \d+, attempt \d+\) from its warm spare", log)
+    if service != "demostore":  # the recording services: the restarted one appends a segment
+        run = next(p for p in up.recordings.iterdir() if p.is_dir())
+        names = [p.name for _, p in segments(run, service)]
+        assert names[:2] == [f"{service}.rrd", f"{service}.1.rrd"], names
         assert re.search(rf"{service} died .*; restart attempt \d+ in \d+\.\d s", log)
 
 
