@@ -113,6 +113,10 @@ class RobotCore:
         self.guard = Guard()
         self._sample: int | None = None  # the driver's sample_index at the last tick
         self._lost_refused: Key | None = None  # the last trajectory refused by lost.py
+        # The job handed to the worker that the driver has not taken yet (its IK may be
+        # solving): a lost reference refuses it then too, not only once it moves.
+        self._in_flight: Job | None = None
+        self._stop_in_flight = False  # it was refused: the next tick stops the driver's solve
 
     # -- inputs --------------------------------------------------------------------------
 
@@ -131,7 +135,7 @@ class RobotCore:
         """Keep the newest trajectory; a job if it retargets the motion or must be followed."""
         self.latest = msg
         self.engine_alive(now)
-        halt = self._check_resting(msg)
+        halt = self._check_resting(msg) or self._check_in_flight(msg)
         if not msg.converged:
             return None
         digest, fork = self.guard.received(msg)  # known to the guard, even when stopping
@@ -190,14 +194,16 @@ class RobotCore:
             if self._refused_start("execute", msg):
                 return None
             return self._job("execute", msg, command_seq=cmd.seq, digest=digest, approved=digest)
-        return Job(
-            "execute",
-            *key,
-            None,
-            generation=self.generation,
-            command_seq=cmd.seq,
-            digest=cmd.digest,
-            approved=cmd.digest,
+        return self._hand(
+            Job(
+                "execute",
+                *key,
+                None,
+                generation=self.generation,
+                command_seq=cmd.seq,
+                digest=cmd.digest,
+                approved=cmd.digest,
+            )
         )
 
     def stop(self) -> None:
@@ -233,7 +239,7 @@ class RobotCore:
     def guide_job(self, name: str, path: ToolTrajectory, reply: object) -> Job:
         """A job moving the arm along ``path`` by the simulated hand."""
         self._commanded = None
-        return Job("guide", name, None, path, generation=self.generation, reply=reply)
+        return self._hand(Job("guide", name, None, path, generation=self.generation, reply=reply))
 
     def _refused_start(self, task: str, msg: AdaptedTrajectory) -> bool:
         """Refuse a motion of ``msg`` resting on a lost or stale reference (:mod:`.lost`); a
@@ -267,18 +273,53 @@ class RobotCore:
             self.stop()
         return True
 
+    def _check_in_flight(self, msg: AdaptedTrajectory) -> bool:
+        """Whether to drop the job the worker holds (its IK solving, or queued) because ``msg``,
+        of the same demonstration, says a reference it rests on is lost or stale: the motion
+        it would start is one :meth:`_refused_start` refuses. A retarget is left to
+        :meth:`_check_resting` (it joins the running motion at its progress)."""
+        job = self._in_flight
+        if job is None or job.task == "guide" or job.retarget or not self.current(job):
+            return False
+        if msg.demo_name != job.demo_name:
+            return False
+        what = f"{job.task} {job.demo_name!r}" + (
+            "" if job.scene_seq is None else f" scene {job.scene_seq}"
+        )
+        reason = start_refusal(msg, what, time.time())
+        if reason is None:
+            return False
+        self.refuse("lost_reference", reason)
+        self._lost_refused = (msg.demo_name, msg.scene_seq)  # follow: said once, not again
+        self._in_flight = None
+        self._stop_in_flight = True
+        self.stop()
+        return True
+
     # -- the worker's side ---------------------------------------------------------------
 
     def current(self, job: Job) -> bool:
         """Whether ``job`` still stands (no stop since it was queued)."""
         return job.generation == self.generation
 
-    def started(self, job: Job, duration: float, now: float) -> None:
-        """The driver took ``job`` (a trajectory of ``duration`` [s]) at monotonic ``now``."""
+    def started(self, job: Job, duration: float, now: float) -> bool:
+        """The driver took ``job`` (a trajectory of ``duration`` [s]) at monotonic ``now``;
+        False if a stop came since it was queued (a lost reference, a stop command): it is no
+        motion of ours, and the worker must stop the driver."""
+        self.ended(job)
+        if not self.current(job):
+            return False
         self.execution = Execution(job, duration, now)
         self._executing = True
         self._tripped = False
         self.revision += 1
+        return True
+
+    def ended(self, job: Job) -> None:
+        """The worker is done with ``job`` (started, refused or failed): no longer in flight."""
+        if job is self._in_flight:
+            self._in_flight = None
+            self._stop_in_flight = False
 
     # -- the state loop's side -----------------------------------------------------------
 
@@ -288,6 +329,10 @@ class RobotCore:
         if self.recorder is not None:
             self._record(state)
         executing = self._moving(state)
+        if self._stop_in_flight:  # a refused job's IK may be solving: the stop supersedes it
+            self._stop_in_flight = False
+            self._executing = False
+            return Tick.TRIP
         if executing != self._executing:
             self._executing = executing
             self.revision += 1
@@ -386,19 +431,27 @@ class RobotCore:
         digest: str | None = None,
         approved: str | None = None,
     ) -> Job:
-        return Job(
-            task,
-            msg.demo_name,
-            msg.scene_seq,
-            ToolTrajectory.of(msg),
-            converged=msg.converged,
-            retarget=retarget,
-            generation=self.generation,
-            command_seq=command_seq,
-            msg=msg,
-            digest=trajectory_digest(msg) if digest is None else digest,
-            approved=approved,
+        return self._hand(
+            Job(
+                task,
+                msg.demo_name,
+                msg.scene_seq,
+                ToolTrajectory.of(msg),
+                converged=msg.converged,
+                retarget=retarget,
+                generation=self.generation,
+                command_seq=command_seq,
+                msg=msg,
+                digest=trajectory_digest(msg) if digest is None else digest,
+                approved=approved,
+            )
         )
+
+    def _hand(self, job: Job) -> Job:
+        """``job``, remembered as the one in flight (the worker runs only the newest)."""
+        self._in_flight = job
+        self._stop_in_flight = False  # a newer job: a pending stop must not supersede it
+        return job
 
 
 def _key(job: Job) -> tuple[str, int | None]:

@@ -106,11 +106,24 @@ class Executor:
                 self._finish(job, False, error_payload("internal", f"{type(exc).__name__}: {exc}"))
 
     def _run(self, job: Job) -> None:
+        ran: Job | None = job
+        try:
+            ran = self._resolve(job)
+            if ran is not None:
+                self._drive(ran)
+        finally:
+            with self.lock:  # no longer in flight: a lost reference now stops it as it runs
+                self.core.ended(job)
+                if ran is not None:
+                    self.core.ended(ran)
+
+    def _resolve(self, job: Job) -> Job | None:
+        """``job`` if it still stands, with the trajectory it named looked up; else None."""
         with self.lock:
             current = self.core.current(job)
         if not current:
             self._finish(job, False, error_payload("busy", "stopped before it started"))
-            return
+            return None
         if job.trajectory is None:  # the command named a trajectory published before we ran
             found = self.fetch()
             with self.lock:
@@ -118,8 +131,11 @@ class Executor:
                 refusal = self.core.error  # read with the refusal, before another can replace it
             if resolved is None:
                 self._throttle.warn("unknown_trajectory", refusal or "unknown trajectory")
-                return
-            job = resolved
+            return resolved
+        return job
+
+    def _drive(self, job: Job) -> None:
+        """Hand ``job`` to the driver (IK, then the motion) and answer its query."""
         assert job.trajectory is not None
         what = f"{job.task} {job.demo_name!r}" + (
             "" if job.scene_seq is None else f" scene {job.scene_seq}"
@@ -144,7 +160,11 @@ class Executor:
         retimed = report.retiming
         duration = trajectory.duration if retimed is None else retimed.duration
         with self.lock:
-            self.core.started(job, duration, time.monotonic())
+            ours = self.core.started(job, duration, time.monotonic())
+        if not ours:  # stopped while IK solved (a lost reference, say) and the driver took it
+            self.driver.stop()
+            self._finish(job, False, error_payload("busy", f"{what}: stopped before it started"))
+            return
         log.info(
             "%s: %s (%.2f s)%s",
             what,

@@ -90,3 +90,73 @@ def test_follow_refuses_a_lost_trajectory_once_not_at_every_publication() -> Non
         assert core.on_trajectory(trajectory(1, cup("lost", time.time())), 0.0) is None
     assert core.errors == {"lost_reference": 1}
     assert core.on_trajectory(trajectory(2, cup()), 0.0) is not None
+
+
+# -- a lost report while the worker holds the job (its IK solving) ---------------------------
+
+
+def idle(t: float) -> DriverState:
+    return DriverState(np.zeros(7), POSE, 0.0, t, Motion.IDLE, None, None)
+
+
+def test_an_execute_whose_cup_is_lost_while_its_ik_solves_never_moves() -> None:
+    core = RobotCore(RobotConfig())
+    core.on_trajectory(trajectory(1, cup(), tray()), 0.0)
+    job = core.on_command(RobotCommand("execute", 1, 1.0, "d", 1), 0.0)
+    assert job is not None  # the worker takes it: IK solving, nothing executing yet
+    lost = core.on_trajectory(trajectory(1, cup("lost", time.time() - 1.0), tray()), 0.05)
+    assert lost is None and not core.current(job)
+    assert core.errors == {"lost_reference": 1}
+    assert core.error is not None and core.error.startswith("cup lost 1.0 s ago: execute 'd'")
+    assert "scene 1 rests on it (cup 0.00-2.00 s); not executed" in core.error
+    assert core.tick(idle(0.06), 0.06) is Tick.TRIP  # the driver's stop supersedes the solve
+    assert core.tick(idle(0.07), 0.07) is Tick.IDLE  # once
+    # The solve finished before the stop landed: the motion is not ours, the worker stops it.
+    assert core.started(job, 4.0, 0.3) is False
+    assert core.execution is None
+    assert core.status(at(0, 0.31), time.time()).task is None
+
+
+def test_follow_refuses_the_job_in_flight_once_and_then_follows_the_cup_seen_again() -> None:
+    core = RobotCore(RobotConfig(follow=True))
+    job = core.on_trajectory(trajectory(1, cup(), tray()), 0.0)
+    assert job is not None
+    for k in range(3):  # the engine publishes the lost trajectory again and again
+        assert core.on_trajectory(trajectory(1, cup("lost", time.time()), tray()), 0.1 * k) is None
+    assert core.errors == {"lost_reference": 1} and not core.current(job)
+    again = core.on_trajectory(trajectory(2, cup(), tray()), 0.4)  # the cup is back
+    assert again is not None and core.current(again)
+    # The stop pending for the refused job must not supersede the new one's solve.
+    assert core.tick(idle(0.41), 0.41) is Tick.IDLE
+    assert core.started(again, 4.0, 0.5) is True
+
+
+def test_a_job_the_worker_is_done_with_is_not_refused_again() -> None:
+    core = RobotCore(RobotConfig())
+    core.on_trajectory(trajectory(1, cup(), tray()), 0.0)
+    job = core.on_command(RobotCommand("execute", 1, 1.0, "d", 1), 0.0)
+    assert job is not None
+    core.ended(job)  # infeasible, say: nothing runs, nothing will
+    core.on_trajectory(trajectory(1, cup("lost", time.time()), tray()), 0.1)
+    assert not core.errors and core.current(job)
+    assert core.tick(idle(0.2), 0.2) is Tick.IDLE
+
+
+def test_a_lost_report_for_another_demonstration_leaves_the_job_alone() -> None:
+    core = RobotCore(RobotConfig())
+    core.on_trajectory(trajectory(1, cup(), tray()), 0.0)
+    job = core.on_command(RobotCommand("execute", 1, 1.0, "d", 1), 0.0)
+    assert job is not None
+    other = replace(trajectory(1, cup("lost", time.time())), demo_name="other")
+    core.on_trajectory(other, 0.1)
+    assert not core.errors and core.current(job)
+    assert core.started(job, 4.0, 0.2) is True
+
+
+def test_a_stop_command_while_ik_solves_keeps_the_motion_from_counting_as_ours() -> None:
+    core = RobotCore(RobotConfig())
+    core.on_trajectory(trajectory(1, cup(), tray()), 0.0)
+    job = core.on_command(RobotCommand("execute", 1, 1.0, "d", 1), 0.0)
+    assert job is not None
+    core.on_command(RobotCommand("stop", 2, 1.0), 0.1)
+    assert core.started(job, 4.0, 0.3) is False and core.execution is None
