@@ -1,4 +1,5 @@
-"""``python -m services.robot [--backend sim|mock] [--connect ENDPOINT] [--follow] …``."""
+"""``python -m services.robot [--backend sim|mock] [--connect ENDPOINT] [--follow]
+[--[no-]require-digest] …``."""
 
 from __future__ import annotations
 
@@ -60,13 +61,25 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         help=f"with --follow: stop when the engine is silent for S s "
         f"(default {d.follow_watchdog_s:g})",
     )
+    parser.add_argument(
+        "--require-digest",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="refuse execute commands that name no trajectory digest (default: on with "
+        "--identity, off without, so that older clients keep working)",
+    )
     add_recording_arguments(parser, "robot", d.recordings)
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
     configure_logging(args.log_level)
+    # A robot with an identity runs the secure profile: there every client sends digests.
+    require_digest = (
+        args.identity is not None if args.require_digest is None else args.require_digest
+    )
     try:
         return RobotConfig(
             **client_options(args),
+            require_digest=require_digest,
             backend=args.backend,
             rate_hz=args.rate_hz,
             follow=args.follow,
@@ -103,7 +116,8 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
     def ready() -> str:
         return f" at {driver.state().tool_pose.round(4).tolist()}"
 
-    log.info("robot: %s backend", config.backend)
+    required = ", execute commands must name a digest" if config.require_digest else ""
+    log.info("robot: %s backend%s", config.backend, required)
     run_client("robot", config, build, stop, log, ready=ready)
 
 

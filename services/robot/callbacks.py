@@ -4,7 +4,8 @@ They run on Zenoh threads and must return quickly: each decodes off the lock, as
 under the lock, and hands a job to the executor (executor.py); a stop command stops the driver
 at once, from the callback. The teaching and guiding requests are pure functions of the core
 (queries.py), called the same way. A payload that is not its message is counted as ``decode``,
-logged (throttled) and, for a query, answered ``bad_request``.
+logged (throttled) and, for a query, answered ``bad_request``. With ``--require-digest`` an
+execute command naming no digest is counted as ``no_digest`` and logged (approval.py).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from shared.service.text import one_line
 from shared.service.throttle import Throttle
 
 from . import queries
+from .approval import NO_DIGEST, missing_digest
 from .config import RobotConfig
 from .core import Job, RobotCore
 
@@ -76,6 +78,10 @@ class RobotCallbacks:
             cmd = self.decode(sample.payload.to_bytes(), RobotCommand, "robot/command")
         except Refused:
             return  # counted and logged
+        reason = missing_digest(cmd, self.config.require_digest)
+        if reason is not None:  # it feeds no watchdog either: a motion it would hold stops
+            self.refuse(NO_DIGEST, reason)
+            return
         with self.lock:
             before = sum(self.core.errors.values())
             job = self.core.on_command(cmd, time.monotonic())

@@ -25,6 +25,8 @@ class RobotConfig(ClientConfig):
         status_period_s: RobotStatus heartbeat period while nothing changes [s].
         teach_max_s: longest recording [s]; the recording stops there (and says so).
         query_timeout_s: how long a query to the engine may take [s].
+        require_digest: refuse an execute command that names no trajectory digest
+            (services/robot/approval.py); ``__main__`` turns it on with an identity.
         run_id: the run to record into (``recordings/<run-id>/robot.rrd``); None: no recording.
         recordings: root folder of the recordings.
         viewer: a live Rerun viewer to stream to as well (``host:port``); None: the file only.
@@ -39,6 +41,7 @@ class RobotConfig(ClientConfig):
     status_period_s: float = 1.0
     teach_max_s: float = 600.0
     query_timeout_s: float = 2.0
+    require_digest: bool = False
     run_id: str | None = None
     recordings: Path = Path("recordings")
     viewer: str | None = None
