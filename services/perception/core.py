@@ -21,7 +21,10 @@ Lost references (:mod:`shared.perception.lost`). A reference not seen for longer
 it in ``lost`` with the time it was last seen (or None: never seen), at its last pose. The set of
 lost references changing is a change of the scene, published at once, so the engine can tell
 the robot that its plan rests on an object nobody sees. When frames stop coming altogether (the
-camera failed), :meth:`PerceptionCore.tick` runs the same timer on the wall clock.
+camera failed), :meth:`PerceptionCore.tick` runs the same timer on the wall clock. A process that has
+seen nothing since it started (the camera covered, black frames after a restart) publishes a
+scene with no references and every one lost: else the engine would keep the poses a previous
+process reported as current.
 
 Refused frames are counted by kind in :attr:`PerceptionCore.errors` instead of being raised:
 ``bad_frame`` (corrupt image, wrong size), ``source`` (the source stopped delivering; counted by
@@ -138,7 +141,7 @@ class PerceptionCore:
         lost by Unix time ``now`` [s], else nothing."""
         lost = self.lost.lost(now)
         scene = None
-        if self._published and lost.keys() != self._lost_published.keys():
+        if lost.keys() != self._lost_published.keys():  # with poses or without (none known)
             scene = self._publish(dict(self._published), lost, now)
         return FrameOutcome(scene=scene, notes=self._notes(lost, now))
 
@@ -192,9 +195,16 @@ class PerceptionCore:
         self, result: PerceptionResult, source_time: float, lost: Mapping[str, float | None]
     ) -> SceneUpdate | None:
         known = {r.reference_id: r.pose for r in result.references if r.pose is not None}
-        if not known:
-            return None
         wanted = self._wanted.is_set()
+        if not known:
+            # Nothing seen since this process started (the camera covered, black frames after
+            # a restart): no poses to give, but the engine must still hear what is lost, or it
+            # keeps a previous process's scene current. With nothing lost either, no scene: the
+            # engine keeps adapting to the demonstrated one.
+            if not lost or (not wanted and lost.keys() == self._lost_published.keys()):
+                return None
+            self._wanted.clear()
+            return self._publish({}, lost, source_time)
         changed = self._changed(known) or lost.keys() != self._lost_published.keys()
         if not wanted and not changed:
             return None

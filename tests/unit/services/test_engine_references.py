@@ -119,3 +119,16 @@ def test_a_cup_refused_outside_the_workspace_is_stale_not_current(demo: Demonstr
     outcome = core.handle_scene(encode(far))
     assert not outcome.applied and outcome.kind == "workspace"
     assert states(core.trajectory(9.0))["cup"] == ("stale", far.source_time)
+
+
+def test_a_scene_of_lost_references_only_makes_them_lost_not_demonstrated(
+    demo: Demonstration,
+) -> None:
+    # What a perception that has seen nothing since it (re)started sends (services/perception).
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))
+    assert core.handle_scene(encode(moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=1))).applied
+    blind = SceneUpdate((), 40.0, 2, lost=(LostReference("cup", None), LostReference("tray", None)))
+    assert core.handle_scene(encode(blind)).applied
+    assert states(core.trajectory(41.0)) == {"cup": ("lost", None), "tray": ("lost", None)}
+    assert states(core.status(41.0)) == {"cup": ("lost", None), "tray": ("lost", None)}

@@ -104,3 +104,33 @@ def test_a_lost_time_shorter_than_two_frames_is_refused_at_the_command_line() ->
         "every reference would be lost between two frames"
     )
     assert lost_after_error(float("nan"), 15.0) == "--lost-after: must be a time > 0 s, got nan"
+
+
+def test_a_restarted_perception_that_sees_nothing_still_reports_every_reference_lost() -> None:
+    cam = Camera(lost_after_s=1.0)
+    for k, ref in enumerate(("cup", "tray", "box")):  # the camera covered from the first frame
+        cam.move(ref, OUT_OF_VIEW + np.array([0.0, 0.2 * k, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    early = cam.step(14)  # 0.93 s: nothing lost yet, nothing known: no scene
+    assert not scenes(early)
+    (scene,) = scenes(cam.step(16))  # once, when they become lost
+    assert scene.references == () and scene.obstacles == ()
+    assert [(r.id, r.last_seen) for r in scene.lost] == [
+        ("cup", None),
+        ("tray", None),
+        ("box", None),
+    ]
+    cam.core.request_scene()  # an engine (re)appeared: it hears it again
+    (again,) = scenes(cam.step(3))
+    assert again.seq == scene.seq + 1 and {r.id for r in again.lost} == {"cup", "tray", "box"}
+    assert not scenes(cam.step(5))
+
+
+def test_a_perception_whose_frames_stop_before_it_saw_anything_reports_them_lost() -> None:
+    cam = Camera(lost_after_s=0.5)
+    for ref in ("cup", "tray", "box"):
+        cam.move(ref, OUT_OF_VIEW)
+    assert not scenes(cam.step(2))  # black frames, then the camera fails
+    outcome = cam.core.tick(cam.t + 0.6)
+    assert outcome.scene is not None and outcome.scene.references == ()
+    assert {r.id for r in outcome.scene.lost} == {"cup", "tray", "box"}
+    assert cam.core.tick(cam.t + 0.7).scene is None  # said once
