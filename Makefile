@@ -34,7 +34,7 @@ $(KERNELS): $(STAMP) shared/engine/fast.py
 test: $(STAMP) lint types unit integration e2e ## Lint, type-check and run the three test levels
 
 unit: $(STAMP) $(KERNELS) ## Unit tests: pure functions, cores and handlers; no sockets, no processes (< 30 s)
-	$(BIN)/pytest tests/unit
+	$(BIN)/pytest tests/unit -n 2
 
 integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time
 	$(BIN)/pytest tests/integration

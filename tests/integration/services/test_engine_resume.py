@@ -9,6 +9,8 @@ the same demonstration and scene without any ``load``.
 from __future__ import annotations
 
 import signal
+import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -17,8 +19,12 @@ from engine_stack import TOPICS, Collector, publish_scene, store_and_load
 from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
 
-from shared.contract.messages import EngineStatus
-from shared.contract.session import ServiceError, request, wait_for_token
+from services.engine.memory import EngineMemory
+from shared.contract.codec import encode
+from shared.contract.convert import demonstration_to_msg
+from shared.contract.demostore_api import DemoRef
+from shared.contract.messages import EngineStatus, LostReference
+from shared.contract.session import ServiceError, has_subscribers, request, wait_for_token
 
 DEMO = example()
 
@@ -109,6 +115,61 @@ def test_an_unreadable_state_file_starts_the_engine_idle(tmp_path: Path) -> None
             now = _status_or_none(session, 5.0)
             assert now is not None and now.state == "idle"
         assert "cannot resume from it" in engine.log_text()
+    finally:
+        for service in services:
+            service.kill()
+
+
+def test_a_lost_scene_sent_before_the_resumed_engine_loaded_is_not_dropped(
+    tmp_path: Path,
+) -> None:
+    # The state file of an engine that died with the cup in view; while it was dead, perception
+    # saw the cup go, and says so until an engine hears it (services/perception/frames.py).
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    state = tmp_path / "engine-state.json"
+    services: list[Service] = []
+    try:
+        hub = start("services.hub", ["--listen", endpoint], tmp_path / "hub.log")
+        services.append(hub)
+        wait_until(lambda: "hub ready" in hub.log_text(), START_TIMEOUT_S, "the hub")
+        db = str(tmp_path / "demos.sqlite")
+        store = start("services.demostore", ["--db", db, "--connect", endpoint], tmp_path / "d.log")
+        services.append(store)
+        with client_session(endpoint) as session:
+            wait_for_token(session, TOPICS.alive("demostore"), START_TIMEOUT_S)
+            msg = demonstration_to_msg(DEMO)
+            ref = request(session, TOPICS.demostore("put"), msg, DemoRef, 10.0)
+            seen = moved_scene(DEMO, "cup", (0.59, -0.03, 0.045), 120.0, seq=5)
+            memory = EngineMemory(state)
+            memory.loaded(ref)
+            memory.applied(seen)
+            memory.flush(force=True)
+
+            publisher = session.declare_publisher(TOPICS.scene_update())
+            gone = replace(
+                seen, seq=6, source_time=time.time(), lost=(LostReference("cup", time.time()),)
+            )
+            args = ["--connect", endpoint, "--state", str(state), "--mode", "solve"]
+            engine = start("services.engine", args, tmp_path / "engine.log")
+            services.append(engine)
+            wait_until(
+                lambda: publisher.put(encode(gone)) is None and has_subscribers(publisher),
+                3 * START_TIMEOUT_S,
+                "the engine hearing the lost scene",
+                poll_s=1 / 15,
+            )  # heard once: perception stops repeating
+
+            def resumed() -> EngineStatus | None:
+                now = _status_or_none(session)
+                return now if now is not None and now.scene_seq is not None else None
+
+            wait_until(lambda: resumed() is not None, 3 * START_TIMEOUT_S, "the resumption")
+            status = resumed()
+            assert status is not None and status.scene_seq == 6, engine.log_text()
+            assert {r.id: r.state for r in status.references} == {
+                "cup": "lost",
+                "tray": "current",
+            }
     finally:
         for service in services:
             service.kill()

@@ -212,6 +212,31 @@ def test_a_hidden_marker_is_reported_not_seen_and_not_moved(
     assert frames and all(not o.seen for m in frames for o in m.observations if o.id == "cup")
 
 
+def test_an_engine_token_appearing_gets_the_current_scene_again(
+    perception: Perception, watch: Watch
+) -> None:
+    # A restarted engine resumes its scene without reporting ``ready``: perception re-sends its
+    # scene when the engine's liveliness token (re)appears, though nothing moved.
+    cup = pose([0.5, -0.12, 0.045], 10.0)
+    after = place(perception.session, cup=cup)
+    watch.scene_where(lambda m: near(m, "cup", cup), after, "the placed cup")
+
+    def quiet() -> bool:  # 10 frames in a row with no scene update: nothing moves
+        with watch.lock:
+            last_scene = watch.scenes[-1][0]
+            return sum(1 for at, _ in watch.poses if at > last_scene) >= 10
+
+    wait_until(quiet, 10.0, "the scene at rest")
+    appeared = time.time()
+    with client_session(perception.endpoint) as engine:
+        token = engine.liveliness().declare_token(TOPICS.alive("engine"))
+        try:
+            scene = watch.scene_where(lambda m: near(m, "cup", cup), appeared, "the scene again")
+        finally:
+            token.undeclare()  # type: ignore[no-untyped-call]
+    assert scene.lost == ()
+
+
 def _write_images(folder: Path) -> None:
     """A good frame, a corrupt file, a frame of the wrong size, a good frame."""
     camera = read_calibration(DEPLOY / "camera.yml")

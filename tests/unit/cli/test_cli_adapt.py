@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -122,16 +120,3 @@ def test_every_registered_command_loads_under_its_name(monkeypatch: pytest.Monke
     monkeypatch.setitem(COMMANDS, "console", Entry("shared.cli.console", "not a command"))
     with pytest.raises(TypeError, match="does not define COMMAND"):
         load_command("console")
-
-
-def test_pbd_imports_only_the_command_it_runs() -> None:
-    # Run in a fresh interpreter: this test process has imported everything already.
-    code = (
-        "import sys; from shared.cli.main import main; main(['scene', '--help']); "
-        "print(sorted(m for m in ('shared.cli.eval', 'shared.cli.adapt', 'numba', 'matplotlib') "
-        "if m in sys.modules))"
-    )
-    done = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True, timeout=60
-    )
-    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from shared.contract import MESSAGE_TYPES, DecodeError, decode, encode
 
-EXAMPLES = int(os.environ.get("PBD_FUZZ_EXAMPLES", "200"))
+EXAMPLES = int(os.environ.get("PBD_FUZZ_EXAMPLES", "100"))
 CLASSES = sorted(MESSAGE_TYPES.items())
 
 

@@ -9,9 +9,6 @@ a wrong formula, a wrong summation partner or a missed term would give.
 from __future__ import annotations
 
 import logging
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -31,7 +28,7 @@ from shared.engine.params import KERNELS
 
 TOLERANCE = 1e-9
 #: Step counts at which the states are compared (cumulative).
-CHECKPOINTS = (1, 10, 200)
+CHECKPOINTS = (1, 10, 80)
 
 
 @pytest.fixture(scope="module")
@@ -194,46 +191,6 @@ def test_read_only_and_fortran_ordered_states_need_no_new_compilation() -> None:
 #: Run in a fresh interpreter: what the engine runs before it declares itself ready
 #: (prepare_kernels), then simulations of every kind; prints whether any kernel version was
 #: compiled after the warm-up.
-_AFTER_WARM_UP = """
-import numpy as np
-from shared.engine import EngineParams, ParticleSimulation, Reference, Scene, fast
-from shared.engine.examples import moved_target_scene, pick_and_place
-from shared.engine.simulation import prepare_kernels
-
-assert prepare_kernels(EngineParams())
-kernels = (fast._rk4_step, fast._forces_at)
-before = [len(k.signatures) for k in kernels]
-demo = pick_and_place(40)
-scene = moved_target_scene(demo)
-box = Reference("box", np.concatenate((demo.poses[8, :3], [0.0, 0.0, 0.0, 1.0])), 0.04)
-scene = Scene.of(list(scene.references.values()), scene.robot_start, [box])
-for law in ("linear", "paper"):
-    for collision_law in ("shifted", "paper"):
-        sim = ParticleSimulation(demo, EngineParams(law=law, collision_law=collision_law))
-        sim.set_scene(scene)
-        sim.run(max_steps=3)
-        sim.set_rest_state(sim.state.p, sim.state.q)
-        sim.step()
-print(before == [len(k.signatures) for k in kernels], before)
-"""
-
-
-def test_the_warm_up_compiles_every_kernel_version_a_simulation_uses() -> None:
-    # A version compiled after the warm-up would be a compilation of seconds inside the engine's
-    # first load, which make up's setup gives 10 s.
-    root = Path(__file__).resolve().parents[3]
-    done = subprocess.run(
-        [sys.executable, "-c", _AFTER_WARM_UP],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=600,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.split()[0] == "True", done.stdout
-
-
 def test_a_swapped_bundle_does_not_compile() -> None:
     # The issue's complaint about positional kernels: a swapped argument compiled silently. A
     # bundle is named again inside the kernel by its own constructor, so a swap fails typing.

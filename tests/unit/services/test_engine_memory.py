@@ -76,3 +76,26 @@ def test_without_a_path_nothing_is_written(tmp_path: Path) -> None:
     memory.applied(scene(1))
     memory.flush(force=True)
     assert memory.recall() is None and not list(tmp_path.iterdir())
+
+
+def test_the_newest_refused_scene_is_read_back_until_a_scene_is_applied(tmp_path: Path) -> None:
+    path = tmp_path / "engine-state.json"
+    memory = EngineMemory(path, period_s=3600.0)
+    memory.loaded(DemoRef("d", 1))
+    memory.refused(scene(2))  # before any applied scene: nothing it could make stale
+    memory.applied(scene(1))
+    memory.refused(scene(3, x=9.0))
+    memory.flush(force=True)
+    got = EngineMemory(path).recall()
+    assert got is not None and got.scene is not None and got.scene.seq == 1
+    assert got.refused is not None and got.refused.seq == 3
+    memory.applied(scene(4))
+    memory.flush(force=True)
+    again = EngineMemory(path).recall()
+    assert again is not None and again.refused is None and again.scene is not None
+    # A file from before the field: no refusal.
+    data = json.loads(path.read_text())
+    del data["refused"]
+    path.write_text(json.dumps(data))
+    old = EngineMemory(path).recall()
+    assert old is not None and old.refused is None and old.scene is not None

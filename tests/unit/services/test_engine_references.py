@@ -132,3 +132,67 @@ def test_a_scene_of_lost_references_only_makes_them_lost_not_demonstrated(
     assert core.handle_scene(encode(blind)).applied
     assert states(core.trajectory(41.0)) == {"cup": ("lost", None), "tray": ("lost", None)}
     assert states(core.status(41.0)) == {"cup": ("lost", None), "tray": ("lost", None)}
+
+
+# -- a restarted engine resuming a previous process's scene ----------------------------------
+
+
+def resumed(demo: Demonstration) -> EngineCore:
+    core = EngineCore(mode="solve")
+    core.load(demonstration_to_msg(demo, version=1))  # what the control worker does first
+    return core
+
+
+def test_a_resumed_scene_is_stale_until_a_fresh_scene_comes(demo: Demonstration) -> None:
+    remembered = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=5)
+    core = resumed(demo)
+    outcome = core.resume_scene(remembered, None)
+    assert outcome.applied and outcome.seq == 5
+    since = remembered.source_time
+    assert states(core.trajectory(1.0)) == {"cup": ("stale", since), "tray": ("stale", since)}
+    assert states(core.status(1.0))["cup"] == ("stale", since)
+    assert core.handle_scene(encode(replace(remembered, seq=1))).applied  # a fresh one
+    assert states(core.trajectory(2.0)) == {"cup": ("current", None), "tray": ("current", None)}
+
+
+def test_a_resumed_scene_keeps_its_lost_and_refused_references_as_they_were(
+    demo: Demonstration,
+) -> None:
+    seen = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=5)
+    remembered = replace(seen, lost=(LostReference("cup", 7.0),))
+    tray = next(r for r in seen.references if r.id == "tray")
+    refused = SceneUpdate((tray,), seen.source_time + 1.0, 6, obstacles=(tray,))
+    core = resumed(demo)
+    assert core.resume_scene(remembered, refused).applied
+    assert states(core.trajectory(1.0)) == {
+        "cup": ("lost", 7.0),
+        "tray": ("stale", refused.source_time),
+    }
+    assert core.refused is refused  # what the state file keeps for the next restart
+
+
+def test_the_scene_that_came_before_the_load_wins_over_the_remembered_one(
+    demo: Demonstration,
+) -> None:
+    # Perception told the new process that the cup is gone before its demonstration was back.
+    core = EngineCore(mode="solve")
+    seen = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=6)
+    gone = replace(seen, lost=(LostReference("cup", 3.0),))
+    assert core.handle_scene(encode(gone)).kind == "no_demonstration"
+    core.load(demonstration_to_msg(demo, version=1))
+    remembered = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=5)
+    outcome = core.resume_scene(remembered, None)
+    assert outcome.applied and outcome.seq == 6
+    assert states(core.trajectory(1.0)) == {"cup": ("lost", 3.0), "tray": ("current", None)}
+
+
+def test_a_scene_applied_between_the_load_and_the_resumption_is_kept(
+    demo: Demonstration,
+) -> None:
+    core = resumed(demo)
+    fresh = moved_scene(demo, "cup", MOVED_CUP, 30.0, seq=9)
+    assert core.handle_scene(encode(fresh)).applied
+    assert not core.resume_scene(moved_scene(demo, "cup", MOVED_CUP, 10.0, seq=5), None).applied
+    traj = core.trajectory(1.0)
+    assert traj is not None and traj.scene_seq == 9
+    assert states(traj) == {"cup": ("current", None), "tray": ("current", None)}
