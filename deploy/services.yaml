@@ -10,7 +10,7 @@
 # `preload` calls made) and restarts a service that dies from it (docs/reliability.md).
 #
 # Keys are relative to the topic prefix (pbd/...), schemas are the SCHEMA tags of
-# shared/contract. tests/services/test_launcher_manifest.py checks that every subscription and
+# shared/contract. tests/unit/services/test_launcher_manifest.py checks that every subscription and
 # query has someone publishing or answering it, that the schemas agree with
 # shared/contract/catalog.py, and that every module and pbd command exists.
 

@@ -26,7 +26,7 @@ The maths is the reference's, operation for operation, so that the two agree to 
 Only atan2, sin and cos differ: libm's or a Taylor series cut below rounding for small arguments
 (:func:`_log_scale`, :func:`_exp_scale`), against numpy's own implementations; both are within an
 ulp or two of the true value, so the two kernels agree to ~1e-15 after hundreds of steps, not
-bitwise (tests/engine/test_fast.py checks 1e-9).
+bitwise (tests/unit/engine/test_fast.py checks 1e-9).
 
 Arguments travel in named bundles, the constant part apart from the changing ones as in
 Pinocchio's Model/Data split: :class:`LinkModel` (the links and force laws of one demonstration

@@ -55,7 +55,7 @@ class EngineParams:
         min_sample_distance: neighbouring samples closer than this [m] (and not rotated, and with
             equal gripper and extra fields) are removed before linking (IV-A).
         kernel: implementation of :meth:`ParticleSimulation.step`; both give the same states to
-            rounding (tests/engine/test_fast.py), numba is the faster.
+            rounding (tests/unit/engine/test_fast.py), numba is the faster.
     """
 
     law: ForceLaw = "linear"

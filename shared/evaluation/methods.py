@@ -68,7 +68,7 @@ class Method:
 
 
 #: The engine method used unless one is asked for: the direct solver, milliseconds per
-#: adaptation, the same rest state as the RK4 simulation (tests/engine/test_equilibrium.py).
+#: adaptation, the same rest state as the RK4 simulation (tests/unit/engine/test_equilibrium.py).
 DEFAULT_ENGINE_METHOD: EngineMethod = "solve"
 
 

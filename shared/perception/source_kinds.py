@@ -11,7 +11,7 @@ A kind turns a location string (a device index, a path) into an unopened
 
 This module sits above :mod:`.sources` and :mod:`.synthetic` (it imports both, neither imports
 it), so that no two modules import each other. A new kind is one :func:`register_source` call;
-the contract tests (tests/perception/test_source_contract.py) fail for a registered kind they
+the contract tests (tests/unit/perception/test_source_contract.py) fail for a registered kind they
 have no case for.
 """
 

@@ -2,7 +2,7 @@
 
 The robot service picks its backend by name from its configuration; a real arm's driver registers
 itself with :func:`register_backend` and must pass the same contract tests
-(``tests/robot/test_robot_contract.py``).
+(``tests/unit/robot/test_robot_contract.py``).
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The services run as real processes on loopback (hub, demostore, engine, percepti
 simulated world, robot with its simulator), and every key of deploy/services.yaml they subscribe
 to or answer gets the known attacks of issue 12 and random hostile payloads (hostile_payloads.py):
 6 per key in ``make test``, PBD_FUZZ_EXAMPLES (default 1,000) in the ``soak``-marked run of
-``make soak`` (``PBD_FUZZ_EXAMPLES=1000 pytest -m soak -s tests/services/test_fuzz_services.py``:
+``make soak`` (``PBD_FUZZ_EXAMPLES=1000 pytest -m soak -s tests/e2e/test_fuzz_services.py``:
 ~18 min on two busy cores). Every query must be
 answered (a reply or an error reply, never Zenoh's timeout); afterwards every service is alive,
 answers a good query, and a good scene still adapts to convergence. The test prints the
