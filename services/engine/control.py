@@ -43,6 +43,7 @@ class _LoadRequest:
     payload: bytes
     query: zenoh.Query | None = None
     scene: SceneUpdate | None = None
+    refused: SceneUpdate | None = None  # the newest scene refused since ``scene``
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,7 @@ class EngineControl:
         resume, self._resume = self._resume, None  # once: the first time the store is alive
         if resume is None:
             return
-        request = _LoadRequest(encode(resume.demo), None, resume.scene)
+        request = _LoadRequest(encode(resume.demo), None, resume.scene, resume.refused)
         with contextlib.suppress(queue.Full):  # a full queue: the user is loading anyway
             self.loads.put_nowait(request)
 
@@ -127,7 +128,8 @@ class EngineControl:
 
     def _resume_from(self, item: _LoadRequest) -> None:
         """Load the remembered demonstration and apply its scene again, unless the user loaded
-        one meanwhile (theirs wins)."""
+        one meanwhile (theirs wins). A scene that came meanwhile wins over the remembered one,
+        whose references are otherwise stale until a fresh scene comes (``resume_scene``)."""
         e = self.engine
         with e.lock:
             if e.core.demo_name is not None:
@@ -136,12 +138,14 @@ class EngineControl:
         if not ok or item.scene is None:
             return
         with e.lock:
-            outcome = e.core.apply_scene(item.scene)
+            outcome = e.core.resume_scene(item.scene, item.refused)
+            scene, refused = e.core.scene, e.core.refused
             if outcome.applied:
-                e.recording.scene_applied(e.core.scene, e.core.simulation)
-        if outcome.applied:
+                e.recording.scene_applied(scene, e.core.simulation)
+        if outcome.applied and scene is not None:
             log.info("resumed scene %s", outcome.seq)
-            e.memory.applied(item.scene)
+            e.memory.applied(scene)
+            e.memory.refused(refused)
         e.changed(outcome)
 
     def _load(self, payload: bytes) -> tuple[bool, bytes]:

@@ -101,6 +101,9 @@ class _Loaded:
     loaded_at: float = field(default_factory=time.time)
     spans: dict[str, Span] = field(default_factory=dict)  # the references it rests on
     refused: SceneUpdate | None = None  # the newest scene refused since ``scene`` (stale)
+    # [s] ``scene`` is a previous process's, applied again on resuming (its source time): its
+    # references are stale until a fresh scene is applied. None: confirmed.
+    unconfirmed: float | None = None
     checkpoint: Checkpoint | None = None  # before ``scene``: where a divergence goes back to
 
     @property
@@ -131,6 +134,7 @@ class EngineCore:
         self.revision = 0  # bumped on every change a subscriber should hear about
         self.restarts = 0  # scenes applied again because the resting arm moved the start
         self._loaded: _Loaded | None = None
+        self._early: SceneUpdate | None = None  # the newest scene that came before any load
         # Only the newest robot measurement matters (latest wins): its tool pose and motion.
         self._robot_pose: Array | None = None
         self._robot_moving = False
@@ -176,6 +180,7 @@ class EngineCore:
             return self._refuse("decode", str(msg))
         loaded = self._loaded
         if loaded is None:
+            self._early = msg  # a resumption applies it (resume_scene)
             return self._refuse("no_demonstration", "no demonstration loaded; scene ignored")
         # Refused on any of the paths below, it makes the references it names stale.
         loaded.refused = msg
@@ -200,7 +205,7 @@ class EngineCore:
             self._apply(loaded, msg, self._start_for(loaded, msg))
         except EngineError as exc:
             return self._refuse("invalid_scene", f"scene {msg.seq}: {exc}")
-        loaded.refused = None
+        loaded.refused = loaded.unconfirmed = None
         self.scenes_applied += 1
         missing = loaded.sim.missing_references
         if missing:
@@ -213,6 +218,36 @@ class EngineCore:
                 note=note,
             )
         return SceneOutcome(True, msg.seq, note=note)
+
+    def resume_scene(self, msg: SceneUpdate, refused: SceneUpdate | None) -> SceneOutcome:
+        """Adapt the demonstration just loaded again to ``msg``, the scene a previous engine
+        process adapted to (``refused``: the newest scene it refused since, or None).
+
+        A scene that came meanwhile wins: one applied since the load is kept, and the newest that
+        came before the load (refused then as ``no_demonstration``: a source re-sending to the
+        new process) is applied instead. Else ``msg`` is applied, with its references ``stale``
+        until a fresh scene is (nobody vouched for them since that process died), those lost in
+        it staying ``lost`` and those ``refused`` named staying ``stale`` as they were.
+        """
+        lo = self._loaded
+        early, self._early = self._early, None
+        if lo is None or lo.scene is not None:
+            return SceneOutcome(False)
+        if early is not None:
+            outcome = self.apply_scene(early)
+            if outcome.applied:
+                return outcome
+            refused = lo.refused  # the newer refusal
+        outcome = self.apply_scene(msg)
+        if outcome.applied:
+            lo.refused, lo.unconfirmed = refused, msg.source_time
+            self.revision += 1
+        return outcome
+
+    @property
+    def refused(self) -> SceneUpdate | None:
+        """The newest scene refused since the applied one (its references are stale), or None."""
+        return None if self._loaded is None else self._loaded.refused
 
     def handle_robot_state(self, payload: bytes) -> SceneOutcome | None:
         """Decode and apply a robot state (:meth:`apply_robot_state`)."""
@@ -417,7 +452,9 @@ class EngineCore:
     def reference_states(self) -> tuple[ReferenceState, ...]:
         """The references the trajectory rests on and their states (references.py)."""
         lo = self._loaded
-        return () if lo is None else reference_states(lo.spans, lo.scene, lo.refused)
+        if lo is None:
+            return ()
+        return reference_states(lo.spans, lo.scene, lo.refused, lo.unconfirmed)
 
     def current_scene(self) -> SceneUpdate | None:
         """The scene adapted to now, with every reference of the demonstration (missing ones at

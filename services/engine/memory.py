@@ -5,7 +5,13 @@ A small JSON file (``pbd.engine_state/1``), by default next to the run's recordi
 
     {"format": "pbd.engine_state/1",
      "demo": {"name": "pick_place", "version": 3},
-     "scene": "<base64 of the SceneUpdate's msgpack>"}
+     "scene": "<base64 of the SceneUpdate's msgpack>",
+     "refused": "<base64 of the newest SceneUpdate refused since>"}
+
+``refused`` (optional: absent or null when none, and in files from before it) keeps the
+references that scene named stale across a restart. A resumed scene's references are stale
+anyway until a fresh scene comes (:meth:`~.core.EngineCore.resume_scene`); those the scene lists
+as lost stay lost (they are part of the scene).
 
 It is rewritten on every load and for the newest applied scene at most every
 :data:`WRITE_PERIOD_S` (a write costs ~1–2 ms, and a flood of scenes must not spend the worker on
@@ -48,6 +54,7 @@ class Remembered:
 
     demo: DemoRef
     scene: SceneUpdate | None
+    refused: SceneUpdate | None = None  # the newest scene refused since ``scene``
 
 
 class EngineMemory:
@@ -58,6 +65,7 @@ class EngineMemory:
         self.period_s = period_s
         self._demo: DemoRef | None = None
         self._scene: SceneUpdate | None = None  # the newest applied scene
+        self._refused: SceneUpdate | None = None  # the newest scene refused since ``_scene``
         self._pending = False  # applied but not written yet
         self._written_at = -float("inf")  # [s, monotonic]
         self._lock = threading.Lock()  # the worker and the control worker both write
@@ -75,15 +83,17 @@ class EngineMemory:
             ref = DemoRef(demo["name"], demo.get("version"))
             raw = data.get("scene")
             scene = None if raw is None else decode(base64.b64decode(raw), SceneUpdate)
+            raw = data.get("refused")
+            refused = None if raw is None else decode(base64.b64decode(raw), SceneUpdate)
         except (OSError, ValueError, KeyError, TypeError, DecodeError, binascii.Error) as exc:
             log.warning("%s: cannot resume from it (%s); starting idle", self.path, exc)
             return None
-        return Remembered(ref, scene)
+        return Remembered(ref, scene, refused)
 
     def loaded(self, demo: DemoRef) -> None:
         """``demo`` was loaded: remember it at once, with no scene yet."""
         with self._lock:
-            self._demo, self._scene = demo, None
+            self._demo, self._scene, self._refused = demo, None, None
             self._write()
             # The first scene after a load is written at once (a resumption's, say): the
             # worker may then spend seconds in its first steps before it flushes again.
@@ -94,7 +104,15 @@ class EngineMemory:
         :meth:`flush` within :data:`WRITE_PERIOD_S`)."""
         with self._lock:
             if self._demo is not None:
-                self._scene, self._pending = scene, True
+                self._scene, self._refused, self._pending = scene, None, True
+        self.flush()
+
+    def refused(self, scene: SceneUpdate | None) -> None:
+        """``scene`` (the newest refused since the applied one; None: none) makes the references
+        it names stale: remember it like an applied scene (now, or by a :meth:`flush`)."""
+        with self._lock:
+            if self._demo is not None and self._scene is not None and scene is not self._refused:
+                self._refused, self._pending = scene, True
         self.flush()
 
     def flush(self, force: bool = False) -> None:
@@ -109,11 +127,12 @@ class EngineMemory:
         self._written_at = time.monotonic()
         if self.path is None or self._demo is None:
             return
-        scene = self._scene
+        scene, refused = self._scene, self._refused
         data = {
             "format": FORMAT,
             "demo": {"name": self._demo.name, "version": self._demo.version},
             "scene": None if scene is None else base64.b64encode(encode(scene)).decode("ascii"),
+            "refused": None if refused is None else base64.b64encode(encode(refused)).decode(),
         }
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         try:

@@ -12,6 +12,9 @@ Each such reference is in one state (``ReferenceState.STATES``), the first that 
   older pose than its source reported last;
 - ``lost``: the scene adapted to lists it as lost (its camera has not seen it for a while): the
   pose is the last seen one;
+- ``stale`` too: the scene adapted to gives it, but is a previous engine process's, applied
+  again when a restarted engine resumed, and no fresh scene came since (``since``: that scene's
+  source time);
 - ``demonstrated``: the scene does not give it (or there is no scene yet): the demonstrated pose,
   as the engine has always done for a missing reference;
 - ``current`` otherwise.
@@ -39,10 +42,14 @@ def linked_spans(sim: ParticleSimulation) -> dict[str, Span]:
 
 
 def reference_states(
-    spans: Mapping[str, Span], scene: SceneUpdate | None, refused: SceneUpdate | None
+    spans: Mapping[str, Span],
+    scene: SceneUpdate | None,
+    refused: SceneUpdate | None,
+    unconfirmed: float | None = None,
 ) -> tuple[ReferenceState, ...]:
     """The state of each reference of ``spans`` given the ``scene`` adapted to (None: the
-    demonstrated one) and the newest scene ``refused`` since (None: none)."""
+    demonstrated one), the newest scene ``refused`` since (None: none) and, for a resumed
+    scene no fresh one confirmed yet, its source time ``unconfirmed`` [s] (None: confirmed)."""
     named = set() if refused is None else {o.id for o in refused.objects}
     lost = {} if scene is None else {r.id: r.last_seen for r in scene.lost}
     given = set() if scene is None else {r.id for r in scene.references}
@@ -52,6 +59,8 @@ def reference_states(
             out.append(ReferenceState(ref, "stale", refused.source_time, start, end))
         elif ref in lost:
             out.append(ReferenceState(ref, "lost", lost[ref], start, end))
+        elif unconfirmed is not None and ref in given:
+            out.append(ReferenceState(ref, "stale", unconfirmed, start, end))
         elif ref not in given:
             out.append(ReferenceState(ref, "demonstrated", None, start, end))
         else:

@@ -148,11 +148,14 @@ class SceneWorker:
         with self.lock:
             outcome = self.core.apply_scene(decoded, taken[1])
             scene = self.core.scene if outcome.applied else None
+            refused = self.core.refused  # its references stale, across a restart too
             if scene is not None:
                 self.recording.scene_applied(scene, self.core.simulation)
         self._log_scene(outcome)
         if scene is not None:
             self.memory.applied(scene)
+        else:
+            self.memory.refused(refused)
 
     def _take_robot_state(self) -> None:
         """Hand the newest robot measurement to the core; log when it moves the start."""

@@ -5,7 +5,9 @@ Threads and why:
   ``rate_hz``; the main thread only waits for SIGINT/SIGTERM, because Zenoh ignores Ctrl-C
   while the main thread is blocked;
 - the ``engine/status`` callback only sets a flag: an engine reporting ``ready`` (loaded, no
-  scene yet) gets the current scene with the next frame;
+  scene yet) gets the current scene with the next frame; so does an engine whose liveliness
+  token (re)appears (a restarted engine resumes its scene without passing through ``ready``,
+  and keeps the newest scene that came before its demonstration was loaded again);
 - with ``--source synthetic`` the ``sim/world`` and ``sim/world/set`` queryables read and move
   the simulated objects (:class:`~.simworld.SimWorld` has its own lock), and the process also
   declares the ``simworld`` liveliness token, by which ``pbd scene move`` knows to move the
@@ -69,6 +71,8 @@ class PerceptionService:
         s.declare_subscriber(
             t.engine_status(), contained("engine/status", self._on_engine_status, throttle)
         )
+        # history=True: an engine already up hears the scene too (a restarted perception).
+        s.liveliness().declare_subscriber(t.alive("engine"), self._on_engine_alive, history=True)
         if self.recording is not None and self.recording.enabled:
             self.recording.start()
             # Only to draw the engine's answer into the recorded image.
@@ -95,6 +99,10 @@ class PerceptionService:
         except DecodeError:
             return
         if status.state == "ready":  # loaded, adapting to the demonstrated scene
+            self.core.request_scene()
+
+    def _on_engine_alive(self, sample: zenoh.Sample) -> None:
+        if sample.kind == zenoh.SampleKind.PUT:  # an engine (re)started: it has no scene of ours
             self.core.request_scene()
 
     def _on_trajectory(self, sample: zenoh.Sample) -> None:
