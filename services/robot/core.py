@@ -264,7 +264,8 @@ class RobotCore:
             return False
         times = run.trajectory.times
         reached = None if self._sample is None else float(times[min(self._sample, times.size - 1)])
-        reason = stop_reason(msg, reached, time.time())
+        planned_at = None if run.msg is None else run.msg.source_time
+        reason = stop_reason(msg, reached, time.time(), planned_at)
         if reason is None:
             return False
         if not self._halt:  # said once, however many trajectories arrive before the tick

@@ -13,7 +13,11 @@ it. A reference that is not trusted (``lost``: the camera has not seen it for a 
   span the arm is on its way to a pose computed from the lost object, and going on would grasp
   at, or place onto, where the object *was*; after it, no remaining sample depends on that pose,
   and an object in the gripper is one a camera commonly loses sight of (the gripper covers its
-  marker), so stopping then would leave it hanging in the air for no reason.
+  marker), so stopping then would leave it hanging in the air for no reason. A ``stale``
+  reference stops the motion only when it is stale since a scene newer than the one the motion
+  was adapted to (a newer report was refused): a restarted engine's resumed scene is stale
+  since its own source time, no news about the world, so a neighbour's restart does not stop
+  the arm (a new motion on it is still refused until a fresh scene comes).
 
 Trajectories from engines that predate the field list no references: nothing is refused.
 """
@@ -39,6 +43,16 @@ def _listed(refs: Sequence[ReferenceState], now_unix: float) -> str:
     return ", ".join(describe(r, now_unix) for r in refs)
 
 
+def _no_news(ref: ReferenceState, planned_at: float | None) -> bool:
+    """Whether ``ref`` is stale only since the scene the motion was adapted to, or an older one."""
+    return (
+        ref.state == "stale"
+        and planned_at is not None
+        and ref.since is not None
+        and ref.since <= planned_at
+    )
+
+
 def start_refusal(msg: AdaptedTrajectory, what: str, now_unix: float) -> str | None:
     """Why ``msg`` must not start (``what``: ``execute 'pick_place' scene 3``), or None."""
     bad = [r for r in msg.references if not r.trusted]
@@ -51,10 +65,20 @@ def start_refusal(msg: AdaptedTrajectory, what: str, now_unix: float) -> str | N
     )
 
 
-def stop_reason(msg: AdaptedTrajectory, reached: float | None, now_unix: float) -> str | None:
+def stop_reason(
+    msg: AdaptedTrajectory,
+    reached: float | None,
+    now_unix: float,
+    planned_at: float | None = None,
+) -> str | None:
     """Why a motion of ``msg``'s demonstration that reached trajectory time ``reached`` [s]
-    (None: unknown, taken as the start) must stop now, or None (module docstring)."""
-    bad = [r for r in msg.references if not r.trusted and (reached is None or reached <= r.end)]
+    (None: unknown, taken as the start) and was adapted to the scene of Unix time
+    ``planned_at`` [s] (None: unknown) must stop now, or None (module docstring)."""
+    bad = [
+        r
+        for r in msg.references
+        if not r.trusted and (reached is None or reached <= r.end) and not _no_news(r, planned_at)
+    ]
     if not bad:
         return None
     at = "" if reached is None else f" at {reached:.2f} s"

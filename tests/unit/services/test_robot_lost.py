@@ -160,3 +160,20 @@ def test_a_stop_command_while_ik_solves_keeps_the_motion_from_counting_as_ours()
     assert job is not None
     core.on_command(RobotCommand("stop", 2, 1.0), 0.1)
     assert core.started(job, 4.0, 0.3) is False and core.execution is None
+
+
+def test_a_restarted_engines_stale_scene_does_not_stop_the_motion_but_refuses_a_new_one() -> None:
+    # A resumed engine calls the scene it resumed stale since that scene's source time (1.0 s,
+    # the one the motion was adapted to): no news about the world, the motion goes on.
+    core = RobotCore(RobotConfig())
+    executing(core)
+    assert core.tick(at(1, 1.0), 0.1) is Tick.FEED
+    unconfirmed = replace(cup(), state="stale", since=1.0)
+    resumed = replace(tray(), state="stale", since=1.0)
+    core.on_trajectory(trajectory(1, unconfirmed, resumed), 0.1)
+    assert core.tick(at(1, 1.01), 0.2) is Tick.FEED and not core.errors
+    assert core.on_command(RobotCommand("execute", 50, 1.0, "d", 1), 0.2) is None  # anew
+    assert core.errors == {"lost_reference": 1}
+    # A newer scene refused (since 2.0 s, after the motion's scene): it stops.
+    core.on_trajectory(trajectory(1, replace(unconfirmed, since=2.0), tray()), 0.3)
+    assert core.tick(at(1, 1.02), 0.3) is Tick.TRIP
