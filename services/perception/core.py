@@ -21,10 +21,10 @@ Lost references (:mod:`shared.perception.lost`). A reference not seen for longer
 it in ``lost`` with the time it was last seen (or None: never seen), at its last pose. The set of
 lost references changing is a change of the scene, published at once, so the engine can tell
 the robot that its plan rests on an object nobody sees. When frames stop coming altogether (the
-camera failed), :meth:`PerceptionCore.tick` runs the same timer on the wall clock. A process that has
-seen nothing since it started (the camera covered, black frames after a restart) publishes a
-scene with no references and every one lost: else the engine would keep the poses a previous
-process reported as current.
+camera failed), :meth:`PerceptionCore.tick` runs the same timer on the wall clock. A process
+that has seen nothing since it started (the camera covered, black frames after a restart)
+publishes a scene with no references and every one lost: else the engine would keep the poses
+a previous process reported as current.
 
 Refused frames are counted by kind in :attr:`PerceptionCore.errors` instead of being raised:
 ``bad_frame`` (corrupt image, wrong size), ``source`` (the source stopped delivering; counted by
