@@ -25,6 +25,7 @@ import zenoh
 
 from shared.contract.session import load_config
 from shared.contract.topics import DEFAULT_PREFIX, Topics
+from shared.errors import PbdError
 from shared.security.audit import RefusalAudit, audit_refusals
 from shared.security.exposure import exposed_plain
 from shared.security.profiles import retarget_prefix
@@ -33,7 +34,7 @@ from shared.security.refusals import SUMMARY_PERIOD_S
 log = logging.getLogger("services.hub")
 
 
-class HubRefused(Exception):
+class HubRefused(PbdError):
     """The hub will not run as configured (an exposed endpoint without TLS)."""
 
 

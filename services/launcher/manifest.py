@@ -19,6 +19,7 @@ import yaml
 
 from shared.contract.catalog import query_schemas, stream_schemas
 from shared.contract.topics import Topics
+from shared.errors import PbdError
 
 #: The manifest `make up` uses.
 DEFAULT_MANIFEST = Path(__file__).resolve().parents[2] / "deploy" / "services.yaml"
@@ -27,7 +28,7 @@ DEFAULT_MANIFEST = Path(__file__).resolve().parents[2] / "deploy" / "services.ya
 PLACEHOLDERS = frozenset({"endpoint", "recordings", "run_id", "viewer"})
 
 
-class ManifestError(ValueError):
+class ManifestError(PbdError, ValueError):
     """The manifest cannot be read; the text names the file and the entry."""
 
 

@@ -16,13 +16,14 @@ import sys
 from collections.abc import Mapping
 from pathlib import Path
 
+from shared.errors import PbdError
 from shared.recording import latest_run
 from shared.recording.recorder import DEFAULT_ROOT, is_run_id
 
 NAME = "replay"
 
 
-class ReplayError(Exception):
+class ReplayError(PbdError):
     """Why the viewer cannot be opened; the text is the one line shown."""
 
 

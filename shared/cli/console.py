@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import sys
 
+from shared.errors import PbdError
 from shared.formats.json_io import write_text
 
 
-class UsageError(Exception):
+class UsageError(PbdError):
     """Bad command-line use (an option's value, a missing argument): exit status 2."""
 
 

@@ -22,6 +22,7 @@ from typing import Any, cast
 
 import zenoh
 
+from shared.errors import PbdError
 from shared.security.identity import Identity
 from shared.security.profiles import apply_identity, secure_profile
 
@@ -44,7 +45,7 @@ def init_rust_logging() -> None:
     zenoh.init_log_from_env_or(RUST_LOG_DEFAULT)
 
 
-class ServiceError(Exception):
+class ServiceError(PbdError):
     """A query to a service did not produce a reply."""
 
 

@@ -24,6 +24,8 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from shared.errors import PbdError
+
 MIB = 1024 * 1024
 #: Default size of one segment [bytes].
 DEFAULT_SEGMENT_BYTES = 64 * MIB
@@ -36,7 +38,7 @@ SEGMENT_ENV = "PBD_RECORDING_SEGMENT_MB"
 CHECK_PERIOD_S = 1.0
 
 
-class PolicyError(ValueError):
+class PolicyError(PbdError, ValueError):
     """A size setting that is not a positive number, or a cap smaller than a segment."""
 
 

@@ -6,11 +6,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from shared.errors import PbdError
+
 #: The files of an identity's directory.
 CA_CERT, CERT, KEY = "ca.pem", "cert.pem", "key.pem"
 
 
-class SecurityError(Exception):
+class SecurityError(PbdError):
     """Identities that cannot be made or used; the message says what to do."""
 
 

@@ -16,6 +16,7 @@ import zenoh
 
 from shared.contract.codec import DecodeError, encode
 from shared.contract.messages import ErrorReply
+from shared.errors import PbdError
 
 from .text import one_line
 from .throttle import Throttle
@@ -27,7 +28,7 @@ _throttle = Throttle(log)
 Handler = Callable[[bytes], bytes]
 
 
-class Refused(Exception):
+class Refused(PbdError):
     """A handler's refusal: answered as an error reply with ``code`` (an ErrorReply code)."""
 
     def __init__(self, code: str, message: str) -> None:
