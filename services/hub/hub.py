@@ -103,10 +103,12 @@ def run(config: HubConfig, stop: threading.Event) -> None:
     audit = audit_refusals(log) if config.identity is not None and config.audit else None
     token_key = Topics(config.prefix).alive("hub")
     # The listener is undeclared before the session closes: a live callback would hang the exit.
+    # history=True: a client waiting for the hub (the launcher starts the store at once) may link
+    # between the open and this declaration; its session is then reported, not missed.
     with (
         zenoh.open(zconf) as session,
         session.liveliness().declare_token(token_key),
-        session.info.declare_link_events_listener(_link_logger(audit)),
+        session.info.declare_link_events_listener(_link_logger(audit), history=True),
     ):
         log.info(
             "hub ready: zid %s, listening on %s%s",
