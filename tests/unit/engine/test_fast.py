@@ -33,8 +33,15 @@ CHECKPOINTS = (1, 10, 80)
 
 @pytest.fixture(scope="module")
 def demo_1000() -> Demonstration:
-    """The issue's case: the example task with n = 1,000 samples and three references."""
+    """The benchmark's case: the example task with n = 1,000 samples and three references."""
     return pick_and_place(1000)
+
+
+@pytest.fixture(scope="module")
+def demo_300() -> Demonstration:
+    """The example task with n = 300 samples: the law-by-law comparisons (the NumPy reference
+    costs ~8 ms a step at n = 1,000; the scene-change test below keeps that size)."""
+    return pick_and_place(300)
 
 
 def _with_obstacle(demo: Demonstration, scene: Scene) -> Scene:
@@ -79,12 +86,12 @@ def test_numba_is_available_here() -> None:
     [("linear", "shifted"), ("paper", "shifted"), ("linear", "paper")],
 )
 def test_same_states_as_the_numpy_reference(
-    demo_1000: Demonstration, law: str, collision_law: str, obstacle: bool
+    demo_300: Demonstration, law: str, collision_law: str, obstacle: bool
 ) -> None:
-    scene = moved_target_scene(demo_1000)
+    scene = moved_target_scene(demo_300)
     if obstacle:
-        scene = _with_obstacle(demo_1000, scene)
-    ref, fst = _pair(demo_1000, scene, law=law, collision_law=collision_law)
+        scene = _with_obstacle(demo_300, scene)
+    ref, fst = _pair(demo_300, scene, law=law, collision_law=collision_law)
     done = 0
     for steps in CHECKPOINTS:
         for _ in range(steps - done):
@@ -98,7 +105,7 @@ def test_same_states_as_the_numpy_reference(
             ref.distance_to_equilibrium, rel=1e-9, abs=1e-15
         )
     # The comparison means something only if the particles did move, and far.
-    moved = np.max(np.linalg.norm(ref.state.p - demo_1000.poses[:, :3], axis=1))
+    moved = np.max(np.linalg.norm(ref.state.p - demo_300.poses[:, :3], axis=1))
     assert moved > 0.01
 
 
@@ -188,9 +195,6 @@ def test_read_only_and_fortran_ordered_states_need_no_new_compilation() -> None:
     assert _difference(ref, fst) <= TOLERANCE
 
 
-#: Run in a fresh interpreter: what the engine runs before it declares itself ready
-#: (prepare_kernels), then simulations of every kind; prints whether any kernel version was
-#: compiled after the warm-up.
 def test_a_swapped_bundle_does_not_compile() -> None:
     # The issue's complaint about positional kernels: a swapped argument compiled silently. A
     # bundle is named again inside the kernel by its own constructor, so a swap fails typing.
