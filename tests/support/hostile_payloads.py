@@ -12,6 +12,7 @@ record), and valid messages with extreme but finite values (the service behind t
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Iterator
 from typing import Any
@@ -172,23 +173,22 @@ def _far(ref: ReferenceEntry, value: float) -> ReferenceEntry:
 
 def known_attacks(schema: str | None) -> Iterator[bytes]:
     """The attacks of issue 12 (and their relatives) addressed to ``schema``: every key gets
-    them before the random payloads (made one at a time: one of them is 50 MB)."""
+    them before the random payloads (made one at a time: one of them is 50 MB; the bulky bodies
+    are built once, see :func:`_bulk`)."""
     tag = schema or "pbd.none/1"
-    head = b"\x82" + msgpack.packb("schema") + msgpack.packb(tag) + msgpack.packb("body")
-    inner = b"\xdc" + (1000).to_bytes(2, "big") + b"\x90" * 1000
+    head = _head(tag)
+    empty_arrays, nested, many_references, many_obstacles = _bulk()
     now = time.time()
-    obstacle = {"id": "o", "pose": UNIT.tolist(), "radius": 0.01}
-    yield head + b"\x81\xa6extras" + _empty_arrays(50_000_000)  # 50 MB of empty arrays
+    yield head + empty_arrays  # 50 MB of empty arrays
     yield from (
         b"",
         b"\xc1",  # never used in msgpack
         b"\x91" * 100_000 + b"\xc0",  # deep nesting
         head + b"\x81\xa5extra" + b"\x91" * 1000 + b"\xc0",
-        head + b"\x81\xaareferences" + b"\xdc" + (1000).to_bytes(2, "big") + inner * 1000,
+        head + nested,
         b"\xdd\xff\xff\xff\xff",  # an array header claiming 4 billion elements
-        _wire(tag, {"references": [{"id": "o", "pose": UNIT.tolist(), "radius": 0}] * 50_000}),
-        _wire(SceneUpdate.SCHEMA, {"references": [], "source_time": 1.0, "seq": 1,
-                                   "obstacles": [obstacle] * 50_000}),
+        head + many_references,
+        _head(SceneUpdate.SCHEMA) + many_obstacles,
         encode(SceneUpdate((_reference("cup", np.array([1e300, 0, 0, 0, 0, 0, 1.0])),), now, 9)),
         encode(RobotState(np.zeros(7), np.array([0, 1e300, 0.3, 0, 0, 0, 1.0]), now)),
         _wire(DemoRef.SCHEMA, {"name": "pick_place", "version": 2**64 - 1}),
@@ -197,6 +197,28 @@ def known_attacks(schema: str | None) -> Iterator[bytes]:
         _wire(DemoRef.SCHEMA, {"name": "a\u202eb"}),
         _wire(tag, {"name": "../../etc/passwd", "times": [0, 1], "poses": [UNIT.tolist()] * 2}),
     )  # fmt: skip
+
+
+def _head(schema: str) -> bytes:
+    """The start of a ``{"schema": schema, "body": …}`` payload: a body's bytes follow."""
+    head: bytes = b"\x82" + msgpack.packb("schema") + msgpack.packb(schema) + msgpack.packb("body")
+    return head
+
+
+@functools.cache
+def _bulk() -> tuple[bytes, bytes, bytes, bytes]:
+    """The bulky bodies, built once per process: 50 M empty arrays in ``extras``; a million
+    nested empty arrays as ``references``; 50,000 references; 50,000 obstacles."""
+    inner = b"\xdc" + (1000).to_bytes(2, "big") + b"\x90" * 1000
+    obstacle = {"id": "o", "pose": UNIT.tolist(), "radius": 0.01}
+    reference = {"id": "o", "pose": UNIT.tolist(), "radius": 0}
+    scene = {"references": [], "source_time": 1.0, "seq": 1, "obstacles": [obstacle] * 50_000}
+    return (
+        b"\x81\xa6extras" + _empty_arrays(50_000_000),
+        b"\x81\xaareferences" + b"\xdc" + (1000).to_bytes(2, "big") + inner * 1000,
+        msgpack.packb({"references": [reference] * 50_000}),
+        msgpack.packb(scene),
+    )
 
 
 def _empty_arrays(n: int) -> bytes:
