@@ -43,7 +43,7 @@ e2e: $(STAMP) $(KERNELS) ## End-to-end tests: the launched stack driven by pbd
 	$(BIN)/pytest tests/e2e
 
 # PBD_FUZZ_EXAMPLES: payloads per key of the property-based fuzzing (the default run uses fewer).
-soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~15 min): kills, store crashes, 1 kHz scenes, fuzzing
+soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~8 min on an idle 2-core machine): kills, store crashes, 1 kHz scenes, fuzzing
 	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
 test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable (PLAIN=1: plain TCP)
