@@ -7,21 +7,18 @@ bundled example and loads it into the engine, as ``make up`` does.
 from __future__ import annotations
 
 import signal
-import subprocess
-import sys
-import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import psutil
 import pytest
 from engine_stack import TOPICS, Collector
+from launched_stack import Up, spawn_launcher
 from scenes import example, target_error
 from scipy.spatial.transform import Rotation
-from service_procs import REPO, START_TIMEOUT_S, client_session, free_port, wait_until
+from service_procs import START_TIMEOUT_S, client_session, wait_until
 
 from services.launcher.manifest import DEFAULT_MANIFEST, load_manifest
 from shared.cli.main import main as pbd
@@ -29,60 +26,35 @@ from shared.contract.demostore_api import DemoCatalog
 from shared.contract.messages import SceneUpdate
 from shared.contract.session import request
 
-StartLauncher = Callable[..., "Launcher"]
+StartLauncher = Callable[..., Up]
 UP_TIMEOUT_S = 60.0  # [s] three interpreters and two setup commands on a loaded 2-core machine
 
 
-@dataclass
-class Launcher:
-    proc: subprocess.Popen[str]
-    endpoint: str
-    recordings: Path
-    lines: list[str] = field(default_factory=list)
-
-    def output(self) -> str:
-        return "".join(self.lines)
-
-    def children(self) -> list[psutil.Process]:
-        """The started services, without the launcher's warm spares (none is used here)."""
-        found: list[psutil.Process] = []
-        for child in psutil.Process(self.proc.pid).children(recursive=True):
-            try:
-                if "services.launcher.spare" not in child.cmdline():
-                    found.append(child)
-            except psutil.NoSuchProcess:
-                pass
-        return found
+def children(launcher: Up) -> list[psutil.Process]:
+    """The started services, without the launcher's warm spares (none is used here)."""
+    found: list[psutil.Process] = []
+    for child in psutil.Process(launcher.proc.pid).children(recursive=True):
+        try:
+            if "services.launcher.spare" not in child.cmdline():
+                found.append(child)
+        except psutil.NoSuchProcess:
+            pass
+    return found
 
 
 @pytest.fixture
 def launch(tmp_path: Path) -> Iterator[StartLauncher]:
-    started: list[Launcher] = []
+    started: list[Up] = []
 
-    def start(*extra: str) -> Launcher:
-        endpoint = f"tcp/127.0.0.1:{free_port()}"
-        recordings = tmp_path / "recordings"
-        proc = subprocess.Popen(
-            [
-                *(sys.executable, "-m", "services.launcher", "--endpoint", endpoint),
-                *("--recordings", str(recordings), *extra),
-            ],
-            cwd=REPO,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.STDOUT,
-            text=True,
-        )
-        launcher = Launcher(proc, endpoint, recordings)
-        assert proc.stdout is not None
-        stdout = proc.stdout
-        threading.Thread(target=lambda: launcher.lines.extend(stdout), daemon=True).start()
+    def start(*extra: str) -> Up:
+        launcher = spawn_launcher(tmp_path / "recordings", *extra)
         started.append(launcher)
         return launcher
 
     yield start
     for launcher in started:  # whatever a failed test left behind
         if launcher.proc.poll() is None:
-            for child in launcher.children():
+            for child in children(launcher):
                 child.kill()
             launcher.proc.kill()
             launcher.proc.wait(10.0)
@@ -103,7 +75,7 @@ def test_make_up_adapts_a_moved_cup_online_and_ctrl_c_leaves_nothing_behind(
 ) -> None:
     up = launch()
     wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
-    pids = [c.pid for c in up.children()]
+    pids = [c.pid for c in children(up)]
     assert len(pids) == len(load_manifest(DEFAULT_MANIFEST).started), up.output()
     assert (up.recordings / "launcher.pid").read_text().strip() == str(up.proc.pid)
     with client_session(up.endpoint) as session:
@@ -154,7 +126,7 @@ def test_a_child_that_ignores_sigterm_is_killed(
     stop_timeout = "30" if second_signal else "1"
     up = launch("--manifest", str(manifest), "--stop-timeout", stop_timeout)
     wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
-    (hub,) = up.children()
+    (hub,) = children(up)
     hub.suspend()  # SIGSTOP: SIGTERM stays pending, as with a service stuck in a C call
     start = time.monotonic()
     up.proc.send_signal(signal.SIGINT)

@@ -84,11 +84,9 @@ class Up:
         return pid
 
 
-@contextmanager
-def launched(recordings: Path, *extra: str, scheme: str = "tcp", spares: int = 0) -> Iterator[Up]:
-    """Start the launcher and wait for its ``up:`` line and for ``spares`` warm spares to be
-    ready (:data:`SPARES`: one per started process); Ctrl-C it (and check it stops) after.
-    ``scheme`` is the hub endpoint's protocol (``tls`` with ``--identities``)."""
+def spawn_launcher(recordings: Path, *extra: str, scheme: str = "tcp") -> Up:
+    """``python -m services.launcher`` on a free loopback port with ``recordings`` and ``extra``
+    arguments; its output (stdout and stderr) is collected line by line in ``up.lines``."""
     endpoint = f"{scheme}/127.0.0.1:{free_port()}"
     proc = subprocess.Popen(
         [
@@ -104,6 +102,16 @@ def launched(recordings: Path, *extra: str, scheme: str = "tcp", spares: int = 0
     assert proc.stdout is not None
     stdout = proc.stdout
     threading.Thread(target=lambda: up.lines.extend(stdout), daemon=True).start()
+    return up
+
+
+@contextmanager
+def launched(recordings: Path, *extra: str, scheme: str = "tcp", spares: int = 0) -> Iterator[Up]:
+    """Start the launcher and wait for its ``up:`` line and for ``spares`` warm spares to be
+    ready (:data:`SPARES`: one per started process); Ctrl-C it (and check it stops) after.
+    ``scheme`` is the hub endpoint's protocol (``tls`` with ``--identities``)."""
+    up = spawn_launcher(recordings, *extra, scheme=scheme)
+    proc = up.proc
     try:
         wait_until(lambda: "launcher  | up: " in up.output(), UP_TIMEOUT_S, "make up")
         up.wait(lambda: up.output().count("| warm spare ready") >= spares, 60.0, "the spares")
