@@ -18,7 +18,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -29,6 +28,7 @@ from typing import Any
 
 import zenoh
 
+from bench.ports import free_port
 from shared.contract.convert import demonstration_to_msg
 from shared.contract.demostore_api import DemoRef
 from shared.contract.session import load_config, request, wait_for_token
@@ -41,13 +41,6 @@ REPO = Path(__file__).resolve().parent.parent
 SETUP_TIMEOUT_S = 10.0
 #: How long this bench waits for anything [s]: far longer than a compilation takes.
 PATIENCE_S = 300.0
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
 
 
 @contextlib.contextmanager
@@ -76,7 +69,7 @@ def _process(
 
 def first_load(cache: Path, tmp: Path) -> dict[str, Any]:
     """One fresh engine with numba cache directory ``cache``: its start and its first load."""
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     env = {**os.environ, "RUST_LOG": "error", "RERUN": "off", "NUMBA_CACHE_DIR": str(cache)}
     demo = pick_and_place(300)
     with contextlib.ExitStack() as stack:

@@ -14,7 +14,6 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -28,6 +27,7 @@ import numpy as np
 import psutil
 import zenoh
 
+from bench.ports import free_port
 from shared.contract.codec import decode, encode
 from shared.contract.convert import demonstration_to_msg
 from shared.contract.demostore_api import DemoRef
@@ -40,16 +40,9 @@ TOPICS = Topics()
 REPO = Path(__file__).resolve().parent.parent
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
-
-
 @contextlib.contextmanager
 def _stack(tmp: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]]:
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     procs: dict[str, subprocess.Popen[bytes]] = {}
     env = {**os.environ, "RUST_LOG": "error", "RERUN": "off"}
 

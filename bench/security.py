@@ -23,7 +23,6 @@ import contextlib
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -35,6 +34,7 @@ from typing import Any
 import numpy as np
 import zenoh
 
+from bench.ports import free_port
 from shared.contract.session import has_subscribers, load_config
 from shared.contract.topics import Topics
 from shared.security.init import init_identities
@@ -44,13 +44,6 @@ REPO = Path(__file__).resolve().parent.parent
 MODES = ("tcp", "mtls", "mtls+acl", "mtls+acl+limits", "secure", "usrpwd+tls")
 SIZES = (1024, 65536)  # [bytes] a command-sized and a trajectory-sized payload
 PASSWORD = "bench-only"  # a throwaway dictionary of this run's temporary directory
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
 
 
 def _set(config: zenoh.Config, key: str, value: Any) -> None:
@@ -138,7 +131,7 @@ class _Pinger:
 def _start(mode: str, tmp: Path) -> tuple[str, Path, list[subprocess.Popen[bytes]]]:
     ids = tmp / mode.replace("+", "-")
     init_identities(ids)
-    endpoint = f"{'tcp' if mode == 'tcp' else 'tls'}/127.0.0.1:{_free_port()}"
+    endpoint = f"{'tcp' if mode == 'tcp' else 'tls'}/127.0.0.1:{free_port()}"
     env = {**os.environ, "RUST_LOG": "error"}
     hub_args = ["--config", str(hub_config(mode, endpoint, ids))]
     if mode != "tcp":

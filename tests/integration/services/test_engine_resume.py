@@ -44,18 +44,26 @@ def _alive(session: zenoh.Session, *names: str) -> bool:
     return False
 
 
+def _start_hub_and_store(tmp_path: Path, endpoint: str, services: list[Service]) -> Service:
+    """A hub at ``endpoint`` (waited for) and a demostore on ``tmp_path/demos.sqlite``, appended
+    to ``services``; the demostore."""
+    hub = start("services.hub", ["--listen", endpoint], tmp_path / "hub.log")
+    services.append(hub)
+    wait_until(lambda: "hub ready" in hub.log_text(), START_TIMEOUT_S, "the hub")
+    db = str(tmp_path / "demos.sqlite")
+    store = start("services.demostore", ["--db", db, "--connect", endpoint], tmp_path / "d.log")
+    services.append(store)
+    return store
+
+
 def test_a_killed_engine_comes_back_with_its_demonstration_and_scene(tmp_path: Path) -> None:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     state = tmp_path / "engine-state.json"
     engine_args = ["--connect", endpoint, "--state", str(state)]
     services: list[Service] = []
     try:
-        hub = start("services.hub", ["--listen", endpoint], tmp_path / "hub.log")
-        services.append(hub)
-        wait_until(lambda: "hub ready" in hub.log_text(), START_TIMEOUT_S, "the hub")
+        store = _start_hub_and_store(tmp_path, endpoint, services)
         db = str(tmp_path / "demos.sqlite")
-        store = start("services.demostore", ["--db", db, "--connect", endpoint], tmp_path / "d.log")
-        services.append(store)
         engine = start("services.engine", engine_args, tmp_path / "engine-1.log")
         services.append(engine)
         with client_session(endpoint) as session:
@@ -129,12 +137,7 @@ def test_a_lost_scene_sent_before_the_resumed_engine_loaded_is_not_dropped(
     state = tmp_path / "engine-state.json"
     services: list[Service] = []
     try:
-        hub = start("services.hub", ["--listen", endpoint], tmp_path / "hub.log")
-        services.append(hub)
-        wait_until(lambda: "hub ready" in hub.log_text(), START_TIMEOUT_S, "the hub")
-        db = str(tmp_path / "demos.sqlite")
-        store = start("services.demostore", ["--db", db, "--connect", endpoint], tmp_path / "d.log")
-        services.append(store)
+        _start_hub_and_store(tmp_path, endpoint, services)
         with client_session(endpoint) as session:
             wait_for_token(session, TOPICS.alive("demostore"), START_TIMEOUT_S)
             msg = demonstration_to_msg(DEMO)
