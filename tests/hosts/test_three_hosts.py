@@ -27,6 +27,7 @@ from pathlib import Path
 
 import pytest
 from netns import Cell, Proc, sweep, unavailable
+from service_procs import wait_until
 
 from shared.security.init import init_identities
 
@@ -100,11 +101,10 @@ def wait_for(
 ) -> float:
     """Poll ``condition`` until it holds; the monotonic time it did. Fails after ``timeout_s``
     [s] with ``logs()``."""
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            pytest.fail(f"timed out after {timeout_s} s waiting for {what}\n{logs()}")
-        time.sleep(poll_s)  # the poll interval of this deadline-bounded wait
+    try:
+        wait_until(condition, timeout_s, what, poll_s)
+    except pytest.fail.Exception as exc:
+        pytest.fail(f"{exc}\n{logs()}")
     return time.monotonic()
 
 
