@@ -103,10 +103,11 @@ def _flood(session: zenoh.Session, stop: threading.Event, sent: list[int]) -> No
         next_at = time.monotonic()
         k = 0
         while not stop.is_set():
-            scene = moved_scene(
-                demo, "cup", (0.55 + 0.05 * np.sin(k / 50.0), -0.05, 0.045), 0.0, 1_000_000 + k
-            )
-            publisher.put(encode(scene) if k % 100 == 0 else payloads[k % 100])
+            if k % 100 == 0:  # a fresh scene each 100th; the others are the prepared payloads
+                xyz = (0.55 + 0.05 * np.sin(k / 50.0), -0.05, 0.045)
+                publisher.put(encode(moved_scene(demo, "cup", xyz, 0.0, 1_000_000 + k)))
+            else:
+                publisher.put(payloads[k % 100])
             k += 1
             sent[0] = k
             next_at += period
