@@ -27,7 +27,7 @@ venv: $(STAMP) ## Create or refresh .venv (also done by every target that needs 
 # The engine's compiled kernels, into numba's disk cache (shared/engine/__pycache__) whenever their
 # source changes: make up's engine then loads them in a second or two instead of compiling them.
 KERNELS := $(VENV)/.kernels
-$(KERNELS): $(STAMP) shared/engine/fast.py
+$(KERNELS): $(STAMP) shared/engine/fast.py shared/engine/band.py shared/engine/solve_fast.py
 	$(BIN)/python -m shared.engine.warm
 	@touch $(KERNELS)
 

@@ -74,6 +74,7 @@ from numpy.typing import NDArray
 from scipy import sparse
 from scipy.linalg import LinAlgError, solve_banded, solveh_banded
 
+from . import solve_fast
 from .errors import InvalidParameters
 from .links import SUCCESSOR
 from .pose import quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, quat_rotate
@@ -519,11 +520,27 @@ def solve_equilibrium(
             f"need max_iterations ≥ 1 and tol > 0, got {max_iterations!r} and {tol!r}"
         )
     t0 = time.perf_counter()
-    prob = _Problem(sim)
-    q, rot_iterations, rot_ok = _solve_rotations(prob, sim.state.q.copy(), max_iterations, tol)
-    p, pos_iterations, pos_ok = _solve_positions(prob, sim.state.p.copy(), q, max_iterations, tol)
-    sim.set_rest_state(p, q)
-    F, tau = sim.forces(sim.state)
+    kernel = sim.kernel
+    if kernel is not None and solve_fast.available():
+        # Compiled end to end (:mod:`.solve_fast`): the same iterations in one call.
+        links = sim.links
+        p, q, F, tau, rot_iterations, pos_iterations, rot_ok, pos_ok = solve_fast.solve(
+            kernel.model,
+            kernel.scene(sim.slot_poses, sim.obstacles),
+            sim.state.p,
+            sim.state.q,
+            solve_fast.link_reach(links.n, links.receiver, links.source),
+            max_iterations,
+            tol,
+        )
+        F, tau = sim.set_rest_state(p, q, (F, tau))
+    else:
+        prob = _Problem(sim)
+        q, rot_iterations, rot_ok = _solve_rotations(prob, sim.state.q.copy(), max_iterations, tol)
+        p, pos_iterations, pos_ok = _solve_positions(
+            prob, sim.state.p.copy(), q, max_iterations, tol
+        )
+        F, tau = sim.set_rest_state(p, q)
     max_force, max_torque = _max_norm(F), _max_norm(tau)
     seconds = time.perf_counter() - t0
     return SolveReport(

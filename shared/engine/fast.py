@@ -685,7 +685,7 @@ class FastKernel:
         self._model = tuple(self.model)
         self._scene_of: tuple[Array, Obstacles, tuple[Any, ...]] | None = None
 
-    def _scene(self, slots: Array, obstacles: Obstacles) -> tuple[Any, ...]:
+    def scene(self, slots: Array, obstacles: Obstacles) -> tuple[Any, ...]:
         """The plain :class:`SceneArrays` tuple, made again only for another slots array or
         obstacles object: the simulation replaces them with the scene, never changes them."""
         known = self._scene_of
@@ -696,7 +696,7 @@ class FastKernel:
     def forces(self, p: Array, q: Array, slots: Array, obstacles: Obstacles) -> Wrench:
         """Conservative force and torque (n, 3) at (p, q), as ``ParticleSimulation.forces``."""
         at = Poses(p=_kernel_array(p), q=_kernel_array(q))
-        return Wrench._make(_forces_at(self._model, self._scene(slots, obstacles), tuple(at)))
+        return Wrench._make(_forces_at(self._model, self.scene(slots, obstacles), tuple(at)))
 
     def step(
         self,
@@ -714,7 +714,7 @@ class FastKernel:
         out = Step.empty(state[0].shape[0])
         largest, norm_f, norm_t = _rk4_step(
             self._model,
-            self._scene(slots, obstacles),
+            self.scene(slots, obstacles),
             tuple(map(_kernel_array, state)),  # a StateArrays in the kernel
             tuple(map(_kernel_array, accel)),  # Accelerations
             float(dt),

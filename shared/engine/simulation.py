@@ -43,9 +43,9 @@ def prepare_kernels(params: EngineParams) -> bool:
     cache (~1–2 s, numba's import included). True when the compiled kernel will be used."""
     if params.kernel != "numba":
         return False
-    from . import fast  # the import itself takes numba's (see ParticleSimulation)
+    from . import fast, solve_fast  # the import itself takes numba's (see ParticleSimulation)
 
-    return fast.available()
+    return fast.available() and solve_fast.available()
 
 
 class ParticleSimulation:
@@ -216,18 +216,29 @@ class ParticleSimulation:
         self._accel = (out.a, out.alpha)
         self._set_residuals(largest, norm_f, norm_tau)
 
-    def set_rest_state(self, p: Array, q: Array) -> None:
-        """Put the particles at rest at positions ``p`` (n, 3) and orientations ``q`` (n, 4).
+    @property
+    def kernel(self) -> FastKernel | None:
+        """The compiled step in use, or None for the numpy reference."""
+        return self._fast
+
+    def set_rest_state(
+        self, p: Array, q: Array, wrench: tuple[Array, Array] | None = None
+    ) -> tuple[Array, Array]:
+        """Put the particles at rest at positions ``p`` (n, 3) and orientations ``q`` (n, 4),
+        and return the conservative force and torque (n, 3) there.
 
         This is how a direct solver (:mod:`shared.engine.equilibrium`) hands its equilibrium
         back: the stop test then judges that state, and stepping continues online from it.
+        ``wrench``: the forces at (p, q) when the solver has them already (as :meth:`forces`
+        computes them, or the compiled kernel's, equal to rounding).
         """
         zeros = np.zeros_like(p)
         self.state = State(p=p, q=q, v=zeros, w=zeros.copy())
-        F, tau = self.forces(self.state)
+        F, tau = self.forces(self.state) if wrench is None else wrench
         self._accel = (F, tau)
         self._update_residuals(F, tau)
         self._at_rest = True
+        return F, tau
 
     def _update_residuals(self, F: Array, tau: Array) -> None:
         """The stop test's residual and distance, from the forces at the current state."""

@@ -207,7 +207,7 @@ def test_a_swapped_bundle_does_not_compile() -> None:
     kernel = sim._fast
     assert kernel is not None
     s = sim.state
-    scene = kernel._scene(sim.slot_poses, sim.obstacles)
+    scene = kernel.scene(sim.slot_poses, sim.obstacles)
     compiled = len(getattr(fast._forces_at, "signatures", ()))
     with pytest.raises((TypeError, TypingError), match="LinkModel"):
         fast._forces_at(scene, kernel._model, (s.p, s.q))

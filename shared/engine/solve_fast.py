@@ -1,0 +1,599 @@
+"""The direct equilibrium solve compiled end to end, with numba (beyond the paper, III).
+
+The same Newton iterations as the NumPy reference :mod:`.equilibrium` (its docstring has the
+maths): orientations first (Newton on the torque balance τ(q) = 0 on SO(3)ⁿ, Armijo backtracking
+on |τ|², a Cholesky test for a minimum at the end), then positions (Newton on the force balance
+with an Armijo line search on the energy Φ, the obstacles' sideways softening dropped where it
+makes the Hessian indefinite). One call does all of it: the link errors, the Jacobians assembled
+straight into band storage, the band factorisations (:mod:`.band`), the line searches, and the
+forces at the rest state that the stop test then reads. The reference builds sparse scatter
+matrices, LAPACK band storage and a few dozen temporary arrays per iteration; at n = 1,000 that
+Python around NumPy was ~6 ms of a ~7 ms solve, the arithmetic a few hundred microseconds.
+
+The links reach ``reach`` samples along the chain (1 for the successor links; the band's
+half-bandwidth is 3·reach + 2): the Jacobians are assembled link by link from each link's receiver
+and source, so links between samples further apart only widen the band.
+
+Arguments cross into numba as plain tuples of :class:`.fast.LinkModel` and
+:class:`.fast.SceneArrays` (see :mod:`.fast` for why), and the kernels share its force
+evaluation, so that the solver's residual is the RK4 step's.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .band import (
+    cholesky_factor,
+    cholesky_solve,
+    is_symmetric,
+    largest_diagonal,
+    lu_factor,
+    lu_solve,
+    storage_width,
+)
+from .fast import (
+    LinkModel,
+    Poses,
+    SceneArrays,
+    Wrench,
+    _add_obstacle_forces,
+    _copy,
+    _exp_scale,
+    _forces,
+    _jit,
+    _kernel_array,
+    _log_scale,
+)
+
+Array = NDArray[np.float64]
+
+logger = logging.getLogger(__name__)
+
+# The reference's constants (:mod:`.equilibrium`), as literals: numba freezes globals.
+_ARMIJO = 1e-4
+_MAX_HALVINGS = 30
+_SMALL_ANGLE = 1e-4  # below it, the series of J_r⁻¹'s coefficient
+_MIN_OBSTACLE_D2 = 1e-12
+_SYMMETRIC_RTOL = 1e-14  # a Jacobian this symmetric is factored by Cholesky
+_PSD_SHIFT = 1e-10  # relative shift of the minimum test (a free rotation is neutral, not a saddle)
+_MAX_SHIFTS = 64
+
+
+@_jit
+def _max_row_norm(x: Array) -> float:
+    """Largest Euclidean norm of a row of (n, 3) ``x``."""
+    largest = 0.0
+    for i in range(x.shape[0]):
+        largest = max(largest, (x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]) + x[i, 2] * x[i, 2])
+    return float(np.sqrt(largest))
+
+
+@_jit
+def _dot(a: Array, b: Array) -> float:
+    """Σ a·b over two arrays of one shape."""
+    af, bf = a.reshape(-1), b.reshape(-1)
+    s = 0.0
+    for k in range(af.size):
+        s += af[k] * bf[k]
+    return s
+
+
+# -- orientations ------------------------------------------------------------------------------
+
+
+@_jit
+def _rotation_errors(model: LinkModel, slots: Array, q: Array, r: Array) -> None:
+    """``r[l] = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` (L, 3) [rad] of every link, on the shortest arc."""
+    n = q.shape[0]
+    source, offset = model.source, model.offset
+    for i in range(n):
+        cx, cy, cz, cw = -q[i, 0], -q[i, 1], -q[i, 2], q[i, 3]
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            link = model.row_link[jj]
+            j = source[link]
+            if j < n:
+                ax, ay, az, aw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+            else:
+                ax, ay, az, aw = slots[j - n, 3], slots[j - n, 4], slots[j - n, 5], slots[j - n, 6]
+            bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
+            qx = aw * bx + ax * bw + ay * bz - az * by
+            qy = aw * by - ax * bz + ay * bw + az * bx
+            qz = aw * bz + ax * by - ay * bx + az * bw
+            qw = aw * bw - ax * bx - ay * by - az * bz
+            dx = qw * cx + qx * cw + qy * cz - qz * cy
+            dy = qw * cy - qx * cz + qy * cw + qz * cx
+            dz = qw * cz + qx * cy - qy * cx + qz * cw
+            dw = qw * cw - qx * cx - qy * cy - qz * cz
+            if dw < 0.0:
+                dx, dy, dz, dw = -dx, -dy, -dz, -dw
+            scale = _log_scale(np.sqrt((dx * dx + dy * dy) + dz * dz), dw)
+            r[link, 0] = dx * scale
+            r[link, 1] = dy * scale
+            r[link, 2] = dz * scale
+
+
+@_jit
+def _torque(model: LinkModel, r: Array, tau: Array) -> float:
+    """``τ_i = Σ_l g_rot,l·r_l`` over receiver i's links (n, 3) [N·m]; returns Σ|τ|²."""
+    total = 0.0
+    for i in range(tau.shape[0]):
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            link = model.row_link[jj]
+            g = model.gain_rot[link]
+            tx += g * r[link, 0]
+            ty += g * r[link, 1]
+            tz += g * r[link, 2]
+        tau[i, 0], tau[i, 1], tau[i, 2] = tx, ty, tz
+        total += (tx * tx + ty * ty) + tz * tz
+    return total
+
+
+@_jit
+def _rotation_jacobian(model: LinkModel, r: Array, b: int, m: Array) -> None:
+    """−∂τ/∂δ (3n × 3n) at link errors ``r`` into band storage ``m`` (half-bandwidth ``b``).
+
+    A link l with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source
+    j, ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j), with
+    ``J_r⁻¹(r) = (1 − c·θ²)·I + ½[r]× + c·r·rᵀ``, ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``.
+    """
+    n = m.shape[0] // 3
+    m[:] = 0.0
+    jac = np.empty((3, 3))
+    for i in range(n):
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            link = model.row_link[jj]
+            x, y, z = r[link, 0], r[link, 1], r[link, 2]
+            theta2 = (x * x + y * y) + z * z
+            theta = np.sqrt(theta2)
+            if theta < _SMALL_ANGLE:
+                c = 1.0 / 12.0 + theta2 / 720.0
+            else:
+                c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
+            d = 1.0 - c * theta2
+            jac[0, 0], jac[0, 1], jac[0, 2] = (
+                d + c * x * x,
+                c * x * y - 0.5 * z,
+                c * x * z + 0.5 * y,
+            )
+            jac[1, 0], jac[1, 1], jac[1, 2] = (
+                c * y * x + 0.5 * z,
+                d + c * y * y,
+                c * y * z - 0.5 * x,
+            )
+            jac[2, 0], jac[2, 1], jac[2, 2] = (
+                c * z * x - 0.5 * y,
+                c * z * y + 0.5 * x,
+                d + c * z * z,
+            )
+            g = model.gain_rot[link]
+            j = model.source[link]
+            for a in range(3):
+                row = 3 * i + a
+                for e in range(3):
+                    m[row, 3 * i + e - row + b] += g * jac[a, e]
+                    if j < n:
+                        m[row, 3 * j + e - row + b] -= g * jac[e, a]
+
+
+@_jit
+def _minimum(m: Array, b: int, chol: Array) -> bool:
+    """Whether the symmetric part of band matrix ``m`` has no negative curvature: Cholesky of
+    it plus 10⁻¹⁰·max|M_ii|·I (a minimum or a neutral direction passes, a saddle fails)."""
+    return cholesky_factor(m, b, _PSD_SHIFT * largest_diagonal(m, b), chol)
+
+
+@_jit
+def _newton_step(m: Array, b: int, rhs: Array, pivots: NDArray[np.intp], lower: Array,
+                 chol: Array) -> bool:  # fmt: skip
+    """Solve the band system ``m·x = rhs`` in place: Cholesky when ``m`` is symmetric and
+    positive definite (half the work), else LU with partial pivoting. False when singular."""
+    if is_symmetric(m, b, _SYMMETRIC_RTOL) and cholesky_factor(m, b, 0.0, chol):
+        cholesky_solve(chol, b, rhs)
+        return True
+    if not lu_factor(m, b, pivots, lower):
+        return False
+    lu_solve(m, b, pivots, lower, rhs)
+    return True
+
+
+@_jit
+def _turn(q: Array, delta: Array, alpha: float, out: Array) -> None:
+    """``out = normalise(exp(α·δ) ⊗ q)`` per sample (left perturbation, world frame)."""
+    for i in range(q.shape[0]):
+        x, y, z = alpha * delta[i, 0], alpha * delta[i, 1], alpha * delta[i, 2]
+        k, aw = _exp_scale(np.sqrt((x * x + y * y) + z * z))
+        ax, ay, az = x * k, y * k, z * k
+        bx, by, bz, bw = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        ox = aw * bx + ax * bw + ay * bz - az * by
+        oy = aw * by - ax * bz + ay * bw + az * bx
+        oz = aw * bz + ax * by - ay * bx + az * bw
+        ow = aw * bw - ax * bx - ay * by - az * bz
+        norm = np.sqrt(((ox * ox + oy * oy) + oz * oz) + ow * ow)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = ox / norm, oy / norm, oz / norm, ow / norm
+
+
+@_jit
+def _solve_rotations(
+    model: LinkModel, slots: Array, q: Array, reach: int, max_iterations: int, tol: float
+) -> tuple[int, bool]:
+    """Newton's method on τ(q) = 0, ``q`` (n, 4) updated in place; returns the iterations and
+    whether the result is a minimum of U with every torque below ``tol``."""
+    n = q.shape[0]
+    links = model.source.shape[0]
+    b = 3 * reach + 2
+    m = np.empty((3 * n, storage_width(b)))
+    pivots = np.empty(3 * n, dtype=np.intp)
+    lower = np.empty((3 * n, b))
+    chol = np.empty((3 * n, b + 1))
+    r, r_new = np.empty((links, 3)), np.empty((links, 3))
+    tau, tau_new = np.empty((n, 3)), np.empty((n, 3))
+    delta = np.empty((n, 3))
+    q_new = np.empty_like(q)
+    _rotation_errors(model, slots, q, r)
+    merit = _torque(model, r, tau)
+    iterations = 0
+    while _max_row_norm(tau) > tol and iterations < max_iterations:
+        iterations += 1
+        _rotation_jacobian(model, r, b, m)
+        _copy(delta, tau)
+        if not _newton_step(m, b, delta.reshape((3 * n, 1)), pivots, lower, chol):
+            break  # singular: nothing holds some rotation, and it is not at rest either
+        alpha = 1.0
+        accepted = False
+        for _ in range(_MAX_HALVINGS):
+            _turn(q, delta, alpha, q_new)
+            _rotation_errors(model, slots, q_new, r_new)
+            merit_new = _torque(model, r_new, tau_new)
+            if merit_new <= (1.0 - 2.0 * _ARMIJO * alpha) * merit:
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            break  # no decrease along the Newton direction: a rounding floor or a bad start
+        _copy(q, q_new)
+        r, r_new = r_new, r
+        tau, tau_new = tau_new, tau
+        merit = merit_new
+    if _max_row_norm(tau) > tol:
+        return iterations, False
+    _rotation_jacobian(model, r, b, m)
+    return iterations, _minimum(m, b, chol)
+
+
+# -- positions ---------------------------------------------------------------------------------
+
+
+@_jit
+def _position_system(model: LinkModel, slots: Array, q: Array, reach: int) -> tuple[Array, Array]:
+    """The link forces ``F = rhs − A·p`` as A in band storage (n × n, half-bandwidth
+    ``reach``, the same for x, y, z) and rhs (n, 3) [N], for fixed orientations ``q``.
+
+    A link l of receiver i with gain g adds g to A_ii, −g to A_ij for a particle source j, and
+    ``g·(p_src + R_src·d_off)`` to rhs_i with p_src = 0 for a particle (its p is in A).
+    """
+    n = q.shape[0]
+    a = np.zeros((n, storage_width(reach)))
+    rhs = np.zeros((n, 3))
+    source, offset = model.source, model.offset
+    for i in range(n):
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            link = model.row_link[jj]
+            g = model.gain[link]
+            j = source[link]
+            a[i, reach] += g
+            if j < n:
+                a[i, j - i + reach] -= g
+                ux, uy, uz, uw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+                px = py = pz = 0.0
+            else:
+                s = slots[j - n]
+                px, py, pz, ux, uy, uz, uw = s[0], s[1], s[2], s[3], s[4], s[5], s[6]
+            vx, vy, vz = offset[link, 0], offset[link, 1], offset[link, 2]
+            t1 = 2.0 * (uy * vz - uz * vy)
+            t2 = 2.0 * (uz * vx - ux * vz)
+            t3 = 2.0 * (ux * vy - uy * vx)
+            rhs[i, 0] += g * (px + (vx + uw * t1) + (uy * t3 - uz * t2))
+            rhs[i, 1] += g * (py + (vy + uw * t2) + (uz * t1 - ux * t3))
+            rhs[i, 2] += g * (pz + (vz + uw * t3) + (ux * t2 - uy * t1))
+    return a, rhs
+
+
+@_jit
+def _band_times(a: Array, reach: int, p: Array, out: Array) -> None:
+    """``out = A·p`` for A (n × n) in band storage and (n, 3) ``p``."""
+    n = p.shape[0]
+    for i in range(n):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        for j in range(max(0, i - reach), min(i + reach, n - 1) + 1):
+            w = a[i, j - i + reach]
+            sx += w * p[j, 0]
+            sy += w * p[j, 1]
+            sz += w * p[j, 2]
+        out[i, 0], out[i, 1], out[i, 2] = sx, sy, sz
+
+
+@_jit
+def _obstacle_energy(model: LinkModel, scene: SceneArrays, p: Array) -> float:
+    """Σφ_c [J] over the (sample, obstacle) pairs acting now: ``k·log(2R/d)``, plus
+    ``k·(d/(2R) − 1)`` for the shifted law (both 0 at the cut-off d = 2R)."""
+    k = model.k_collision
+    obs = scene.obs_pos
+    if obs.shape[0] == 0 or k == 0.0:
+        return 0.0
+    total = 0.0
+    for i in range(p.shape[0]):
+        for o in range(obs.shape[0]):
+            dx, dy, dz = p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2]
+            d = np.sqrt(max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2))
+            cutoff = 2.0 * scene.obs_radius[o]
+            if scene.candidate[i, o] and d < cutoff:
+                ratio = d / cutoff
+                phi = -np.log(ratio)
+                if model.shifted:
+                    phi = phi + ratio - 1.0
+                total += k * phi
+    return total
+
+
+@_jit
+def _position_jacobian(
+    model: LinkModel, scene: SceneArrays, p: Array, a: Array, reach: int, convex: bool, m: Array
+) -> bool:
+    """−∂F/∂p = A ⊗ I₃ − ∂F_c/∂p (3n × 3n) into band storage ``m`` (half-bandwidth
+    3·reach + 2); False (``m`` holding A ⊗ I₃ only) when no obstacle acts on any sample.
+
+    ``∂F_c/∂p = k·(s·I + s'/d·(p − p_o)(p − p_o)ᵀ)`` per acting pair, s = 1/d² (− 1/(2R·d)
+    shifted); ``convex`` keeps only its radial part ``(s + s'·d)·uuᵀ`` (see
+    :meth:`.equilibrium._Problem.obstacle_jacobian`).
+    """
+    n = p.shape[0]
+    b = 3 * reach + 2
+    m[:] = 0.0
+    for i in range(n):
+        for j in range(max(0, i - reach), min(i + reach, n - 1) + 1):
+            w = a[i, j - i + reach]
+            for c in range(3):
+                m[3 * i + c, 3 * j + c - 3 * i - c + b] = w
+    k = model.k_collision
+    obs = scene.obs_pos
+    if obs.shape[0] == 0 or k == 0.0:
+        return False
+    acting = False
+    for i in range(n):
+        for o in range(obs.shape[0]):
+            diff = (p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2])
+            d2 = max((diff[0] * diff[0] + diff[1] * diff[1]) + diff[2] * diff[2], _MIN_OBSTACLE_D2)
+            cutoff = 2.0 * scene.obs_radius[o]
+            if not (scene.candidate[i, o] and d2 < cutoff * cutoff):
+                continue
+            acting = True
+            d = np.sqrt(d2)
+            s = k / d2
+            ds_over_d = -2.0 * k / (d2 * d2)
+            if model.shifted:
+                s = s - k / (d * cutoff)
+                ds_over_d = ds_over_d + k / (d2 * d * cutoff)
+            for e in range(3):
+                row = 3 * i + e
+                for c in range(3):
+                    if convex:
+                        jac = (s + ds_over_d * d2) / d2 * diff[e] * diff[c]
+                    else:
+                        jac = ds_over_d * diff[e] * diff[c] + (s if e == c else 0.0)
+                    m[row, c - e + b] -= jac
+    return acting
+
+
+@_jit
+def _shifted_solve(m: Array, b: int, rhs: Array, chol: Array) -> tuple[bool, bool]:
+    """Solve ``(M + μI)·x = rhs`` in place for the symmetric part of band matrix ``m``, μ = 0 if
+    it is positive definite, else the first 10⁻³·max|M_ii|·2^k that makes it so. Returns whether
+    a shift worked and whether μ = 0 (the exact Newton step)."""
+    scale = largest_diagonal(m, b)
+    if scale == 0.0:
+        scale = 1.0
+    mu = 0.0
+    for _ in range(_MAX_SHIFTS):
+        if cholesky_factor(m, b, mu, chol):
+            cholesky_solve(chol, b, rhs)
+            return True, mu == 0.0
+        mu = 1e-3 * scale if mu == 0.0 else 2.0 * mu
+    return False, False
+
+
+@_jit
+def _solve_positions(
+    model: LinkModel,
+    scene: SceneArrays,
+    p: Array,
+    q: Array,
+    reach: int,
+    max_iterations: int,
+    tol: float,
+) -> tuple[int, bool]:
+    """Minimise Φ(p) = ½pᵀAp − rhsᵀp + Σφ_c(p) for fixed ``q``: Newton on F = −∇Φ = 0 with an
+    Armijo line search on Φ (:func:`.equilibrium._solve_positions`); ``p`` (n, 3) updated in
+    place. Returns the iterations and whether the result is a minimum with |F| ≤ ``tol``."""
+    n = p.shape[0]
+    b = 3 * reach + 2
+    a, rhs = _position_system(model, scene.slots, q, reach)
+    m = np.empty((3 * n, storage_width(b)))
+    chol = np.empty((3 * n, b + 1))
+    chol_a = np.empty((n, reach + 1))
+    f_links, force = np.empty((n, 3)), np.empty((n, 3))
+    f_links_new, force_new = np.empty((n, 3)), np.empty((n, 3))
+    step, a_step, p_new = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    _band_times(a, reach, p, f_links)
+    for k in range(3 * n):
+        f_links.reshape(-1)[k] = rhs.reshape(-1)[k] - f_links.reshape(-1)[k]
+    _copy(force, f_links)
+    _add_obstacle_forces(model, scene, p, force)
+    phi = _obstacle_energy(model, scene, p)
+    iterations = 0
+    while _max_row_norm(force) > tol and iterations < max_iterations:
+        iterations += 1
+        _copy(step, force)
+        if not _position_jacobian(model, scene, p, a, reach, False, m):
+            # Links only: A is the same n × n band matrix for x, y and z.
+            solved, definite = _shifted_solve(a, reach, step, chol_a)
+        elif cholesky_factor(m, b, 0.0, chol):
+            cholesky_solve(chol, b, step.reshape((3 * n, 1)))
+            solved, definite = True, True
+        else:
+            # Indefinite (a sample on an obstacle's flank): the convexified Hessian instead.
+            _position_jacobian(model, scene, p, a, reach, True, m)
+            solved, _ = _shifted_solve(m, b, step.reshape((3 * n, 1)), chol)
+            definite = False
+        if not solved:
+            break
+        _band_times(a, reach, step, a_step)
+        slope = -_dot(force, step)
+        norm2 = _dot(force, force)
+        step_links = _dot(step, f_links)
+        curvature = _dot(step, a_step)
+        alpha = 1.0
+        accepted = False
+        for _ in range(_MAX_HALVINGS):
+            for k in range(3 * n):
+                p_new.reshape(-1)[k] = p.reshape(-1)[k] + alpha * step.reshape(-1)[k]
+                f_links_new.reshape(-1)[k] = f_links.reshape(-1)[k] - alpha * a_step.reshape(-1)[k]
+            _copy(force_new, f_links_new)
+            _add_obstacle_forces(model, scene, p_new, force_new)
+            phi_new = _obstacle_energy(model, scene, p_new)
+            # ΔΦ of the quadratic link part in closed form: no cancellation between large Φ.
+            change = -alpha * step_links + 0.5 * alpha * alpha * curvature + (phi_new - phi)
+            if change <= _ARMIJO * alpha * slope:
+                accepted = True
+                break
+            # Near a minimum ΔΦ drowns in rounding before the force does (see the reference).
+            if definite and alpha == 1.0 and _dot(force_new, force_new) <= 0.25 * norm2:
+                accepted = True
+                break
+            alpha *= 0.5
+        if not accepted:
+            break
+        _copy(p, p_new)
+        _copy(f_links, f_links_new)
+        _copy(force, force_new)
+        phi = phi_new
+    # The force was updated incrementally; recompute it afresh for the convergence test.
+    _band_times(a, reach, p, force)
+    for k in range(3 * n):
+        force.reshape(-1)[k] = rhs.reshape(-1)[k] - force.reshape(-1)[k]
+    _add_obstacle_forces(model, scene, p, force)
+    if _max_row_norm(force) > tol:
+        return iterations, False
+    # Links alone are positive definite whenever a reference holds the chain; only an
+    # obstacle's negative sideways stiffness can make the rest state a saddle.
+    if not _position_jacobian(model, scene, p, a, reach, False, m):
+        return iterations, True
+    return iterations, _minimum(m, b, chol)
+
+
+# -- entry point -------------------------------------------------------------------------------
+
+
+@_jit
+def _solve(
+    model: tuple[Any, ...],
+    scene: tuple[Any, ...],
+    p0: Array,
+    q0: Array,
+    reach: int,
+    max_iterations: int,
+    tol: float,
+) -> tuple[Array, Array, Array, Array, int, int, bool, bool]:
+    """Both phases from poses (p0, q0), then the conservative forces there (the RK4 kernel's).
+
+    Returns p, q, F, τ, the rotation and position iterations, and whether each phase reached a
+    minimum within ``tol``.
+    """
+    links = LinkModel(*model)
+    arrays = SceneArrays(*scene)
+    p, q = p0.copy(), q0.copy()
+    rot_iterations, rot_ok = _solve_rotations(links, arrays.slots, q, reach, max_iterations, tol)
+    pos_iterations, pos_ok = _solve_positions(links, arrays, p, q, reach, max_iterations, tol)
+    n = p.shape[0]
+    out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
+    _forces(links, arrays, Poses(p=p, q=q), out)
+    return p, q, out.F, out.tau, rot_iterations, pos_iterations, rot_ok, pos_ok
+
+
+#: What :func:`solve` returns: p, q, F, τ, rotation and position iterations, rotation and
+#: position success.
+Solution = tuple[Array, Array, Array, Array, int, int, bool, bool]
+
+
+def solve(
+    model: LinkModel,
+    scene: tuple[Any, ...],
+    p: Array,
+    q: Array,
+    reach: int,
+    max_iterations: int,
+    tol: float,
+) -> Solution:
+    """The equilibrium from poses ``p`` (n, 3), ``q`` (n, 4) in one compiled call, for links
+    that reach ``reach`` samples along the chain (``scene`` a plain :class:`SceneArrays`
+    tuple)."""
+    result: Solution = _solve(
+        tuple(model),
+        scene,
+        _kernel_array(p),  # one array type: no compilation for a read-only or strided input
+        _kernel_array(q),
+        int(reach),
+        int(max_iterations),
+        float(tol),
+    )
+    return result
+
+
+def link_reach(n: int, receiver: NDArray[np.intp], source: NDArray[np.intp]) -> int:
+    """How many samples along the chain the furthest link between particles reaches (≥ 1): the
+    block half-bandwidth of the Newton systems."""
+    inner = source < n
+    if not inner.any():
+        return 1
+    return max(1, int(np.max(np.abs(source[inner] - receiver[inner]))))
+
+
+@functools.cache
+def available() -> bool:
+    """Whether the compiled solve can be used here; compiles it (or loads it from numba's disk
+    cache) on the first call by solving a small scene with an obstacle, its arguments built as a
+    real solve builds them (so of the same types), so that a service's first real solve does
+    neither. Logs a warning and returns False when it fails (the numpy solve is then used)."""
+    from .examples import moved_target_scene, pick_and_place  # they import the engine
+    from .model import Reference, Scene
+    from .simulation import ParticleSimulation
+
+    try:
+        demo = pick_and_place(30)
+        sim = ParticleSimulation(demo)
+        kernel = sim.kernel
+        if kernel is None:
+            return False
+        ball = Reference("ball", np.array([0.5, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
+        sim.set_scene(Scene.of(list(moved_target_scene(demo).references.values()), None, [ball]))
+        links = sim.links
+        reach = link_reach(links.n, links.receiver, links.source)
+        scene = kernel.scene(sim.slot_poses, sim.obstacles)
+        p, q, F, tau, *_ = solve(kernel.model, scene, sim.state.p, sim.state.q, reach, 50, 1e-10)
+        if not all(np.all(np.isfinite(x)) for x in (p, q, F, tau)):
+            raise FloatingPointError("the compiled solve gave a non-finite result")
+    except Exception as exc:
+        logger.warning("numba solver failed to compile (%s: %s): using the numpy solve",
+                       type(exc).__name__, exc)  # fmt: skip
+        return False
+    return True

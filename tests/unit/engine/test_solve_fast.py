@@ -1,0 +1,104 @@
+"""The compiled direct solve (shared/engine/solve_fast.py) finds the reference's equilibrium."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from shared.engine import EngineParams, ParticleSimulation, Reference, Scene, solve_fast
+from shared.engine.equilibrium import solve_equilibrium
+from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.links import SUCCESSOR, Links, build_links
+from shared.engine.model import Demonstration
+from shared.engine.pose import quat_angle, relative_pose
+
+
+def _scene(demo: Demonstration, kind: str) -> Scene:
+    moved = moved_target_scene(demo, 0.15, 90.0)
+    refs = list(moved.references.values())
+    if kind == "moved":
+        return moved
+    if kind == "moved+start":
+        start = demo.poses[0].copy()
+        start[:3] += [0.05, -0.05, 0.03]
+        tilt = Rotation.from_euler("xy", [30.0, 20.0], degrees=True)
+        start[3:] = (tilt * Rotation.from_quat(start[3:])).as_quat()
+        return Scene.of(refs, start)
+    ball = Reference("ball", np.array([0.50, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
+    return Scene.of(refs, demo.poses[0], obstacles=[ball])
+
+
+@pytest.mark.parametrize("kind", ["moved", "moved+start", "moved+obstacle"])
+def test_compiled_and_numpy_solves_agree(kind: str) -> None:
+    assert solve_fast.available()
+    demo = pick_and_place(200)
+    results = {}
+    for kernel in ("numba", "numpy"):
+        sim = ParticleSimulation(demo, EngineParams(kernel=kernel))
+        assert (sim.kernel is not None) == (kernel == "numba")
+        sim.set_scene(_scene(demo, kind))
+        results[kernel] = (solve_equilibrium(sim), sim.state.p.copy(), sim.state.q.copy())
+    (fast, p_fast, q_fast), (ref, p_ref, q_ref) = results["numba"], results["numpy"]
+    assert fast.converged and ref.converged
+    assert fast.max_force < 1e-10 and fast.max_torque < 1e-10
+    assert abs(fast.iterations - ref.iterations) <= 1
+    assert np.max(np.abs(p_fast - p_ref)) <= 1e-9
+    assert np.max(quat_angle(q_fast, q_ref)) <= 1e-9
+
+
+def test_compiled_playback_is_exact() -> None:
+    demo = pick_and_place(300)
+    sim = ParticleSimulation(demo)
+    sim.set_scene(Scene.of_demonstration(demo))
+    report = solve_equilibrium(sim)
+    assert report.converged and report.iterations == 0
+    assert np.max(np.abs(sim.state.p - sim.demonstration.poses[:, :3])) <= 1e-12
+    assert np.max(quat_angle(sim.state.q, sim.demonstration.poses[:, 3:])) <= 1e-12
+
+
+def test_link_reach_is_the_furthest_particle_link() -> None:
+    receiver = np.array([0, 1, 2, 3, 0, 3], dtype=np.intp)
+    source = np.array([1, 0, 4, 1, 6, 7], dtype=np.intp)  # 6, 7: reference slots of n = 5
+    assert solve_fast.link_reach(5, receiver, source) == 2
+    assert solve_fast.link_reach(5, receiver[4:], source[4:]) == 1
+
+
+def _with_skip_links(links: Links, poses: np.ndarray) -> Links:
+    """``links`` plus successor links between samples two apart, both ways (a wider band)."""
+    n = links.n
+    chain = np.arange(n - 2, dtype=np.intp)
+    receiver = np.concatenate((chain, chain + 2))
+    source = np.concatenate((chain + 2, chain))
+    return replace(
+        links,
+        receiver=np.concatenate((links.receiver, receiver)),
+        source=np.concatenate((links.source, source)),
+        offset=np.concatenate((links.offset, relative_pose(poses[source], poses[receiver]))),
+        kind=np.concatenate((links.kind, np.full(receiver.size, SUCCESSOR, np.intp))),
+        psi=np.concatenate((links.psi, np.ones(receiver.size))),
+    )
+
+
+def test_links_that_reach_further_widen_the_band(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Links between samples two apart: the compiled solve still finds the RK4 rest state."""
+    demo = pick_and_place(60)
+
+    def build(d: Demonstration, *args: Any) -> Links:
+        return _with_skip_links(build_links(d, *args), d.poses)
+
+    monkeypatch.setattr("shared.engine.simulation.build_links", build)
+    scene = _scene(demo, "moved+start")
+    solved = ParticleSimulation(demo)
+    assert solve_fast.link_reach(solved.links.n, solved.links.receiver, solved.links.source) == 2
+    solved.set_scene(scene)
+    report = solve_equilibrium(solved)
+    assert report.converged and report.max_force < 1e-10 and report.max_torque < 1e-10
+    simulated = ParticleSimulation(demo, EngineParams(tol=1e-9, eps=1e-18, max_steps=200_000))
+    simulated.set_scene(scene)
+    assert simulated.run()
+    assert np.max(np.abs(solved.state.p - simulated.state.p)) <= 1e-6
+    assert np.max(quat_angle(solved.state.q, simulated.state.q)) <= 1e-6
