@@ -2,9 +2,9 @@
 
 The first run on a machine compiles them (~12 s of CPU on the 2-core development machine); every
 later process loads them from the cache. ``make`` runs this before ``up``, ``unit`` and ``test``
-whenever a kernel module (fast.py, band.py, solve_fast.py) changed, so that ``make up`` compiles nothing while its services
-start. Where numba is unusable the engine keeps its numpy step, and this says so; it exits 0
-either way.
+whenever a kernel module (fast.py, band.py, solve_fast.py) changed, so that ``make up`` compiles
+nothing while its services start. Where numba is unusable the engine keeps its numpy step, and
+this says so; it exits 0 either way.
 """
 
 from __future__ import annotations
