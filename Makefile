@@ -7,6 +7,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
+# Python's bytecode cache on for everything make runs, even where the environment turns it off
+# (PYTHONDONTWRITEBYTECODE): without it every test worker and every service process compiles the
+# project's modules again, and pytest rewrites every test module's asserts again (about half of
+# a unit worker's start-up).
+unexport PYTHONDONTWRITEBYTECODE
+
 .PHONY: help venv test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs
 
 help: ## List the targets

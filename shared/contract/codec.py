@@ -21,12 +21,14 @@ build millions of Python lists.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import functools
+import gc
 import math
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from typing import Any, ClassVar, Protocol, TypeVar
 
 import msgpack
@@ -108,7 +110,15 @@ class _TooManyContainers(Exception):
 
 
 def _unpack(payload: bytes, budget: int) -> Any:
-    """The msgpack value of ``payload``, built only within the limits; raises DecodeError."""
+    """The msgpack value of ``payload``, built only within the limits; raises DecodeError.
+
+    Every array and map takes at least one byte of the payload, so a payload no longer than
+    ``budget`` bytes cannot exceed it: such payloads (every scene update, most demonstrations)
+    skip the per-container Python hook, which adds ~40 % to the unpack of a payload made of
+    containers.
+    """
+    if len(payload) <= budget:
+        return _unpack_with(payload, {})
     built = 0
 
     def counted(obj: Any) -> Any:
@@ -120,21 +130,47 @@ def _unpack(payload: bytes, budget: int) -> Any:
         return obj
 
     try:
-        return msgpack.unpackb(
-            payload,
-            ext_hook=_array_from_ext,
-            raw=False,
-            strict_map_key=True,
-            list_hook=counted,
-            object_hook=counted,
-            max_str_len=MAX_STRING_BYTES,
-            max_bin_len=MAX_PAYLOAD,
-            max_array_len=MAX_ARRAY_ENTRIES,
-            max_map_len=MAX_MAP_ENTRIES,
-            max_ext_len=MAX_PAYLOAD,
-        )
+        return _unpack_with(payload, {"list_hook": counted, "object_hook": counted})
     except _TooManyContainers:
         raise DecodeError(f"payload: more than {budget} arrays and maps") from None
+
+
+@contextlib.contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Python's cyclic garbage collector off while msgpack builds containers, on again after
+    (unless it was off already). Each allocation of a container can trigger a collection that
+    walks everything built so far: a 1 MB payload of a million nested empty arrays unpacked in
+    1.6–1.7 s with it and 0.3–0.5 s without (2-core machine). The pause lasts one bounded unpack (at most
+    MAX_SAMPLE_CONTAINERS containers); a thread that decodes at the same time at worst sees the
+    collector back on early."""
+    was_on = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_on:
+            gc.enable()
+
+
+def _unpack_with(payload: bytes, hooks: dict[str, Any]) -> Any:
+    """msgpack's value of ``payload`` under the contract's size limits and the given container
+    hooks; raises DecodeError for anything msgpack refuses."""
+    try:
+        with _collector_paused():
+            return msgpack.unpackb(
+                payload,
+                ext_hook=_array_from_ext,
+                raw=False,
+                strict_map_key=True,
+                max_str_len=MAX_STRING_BYTES,
+                max_bin_len=MAX_PAYLOAD,
+                max_array_len=MAX_ARRAY_ENTRIES,
+                max_map_len=MAX_MAP_ENTRIES,
+                max_ext_len=MAX_PAYLOAD,
+                **hooks,
+            )
+    except _TooManyContainers:
+        raise  # the budget's own refusal, worded by the caller
     except msgpack.StackError:
         raise DecodeError("payload: nested deeper than msgpack's 1,024 levels") from None
     except Exception as exc:  # msgpack raises half a dozen types for malformed input

@@ -13,17 +13,12 @@ runs the package first by design).
 from __future__ import annotations
 
 import ast
-import functools
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("shared", "services", "bench")
-
-#: Import edges (importer, imported) that close a circle being removed elsewhere; each must
-#: still close one (delete the entry once it does not).
-ALLOWED: dict[tuple[str, str], str] = {}
 
 
 def project_modules(root: Path = ROOT) -> dict[str, Path]:
@@ -143,29 +138,9 @@ def _circle_in(group: set[str], graph: dict[str, set[str]]) -> list[str]:
     raise AssertionError(f"no circle in {sorted(group)}")  # a strongly connected group has one
 
 
-def _without_allowed(graph: dict[str, set[str]]) -> dict[str, set[str]]:
-    return {a: {b for b in bs if (a, b) not in ALLOWED} for a, bs in graph.items()}
-
-
-@functools.cache
-def _project_graph() -> dict[str, set[str]]:
-    return import_graph(project_modules())
-
-
 def test_no_module_imports_itself_round_a_loop() -> None:
-    found = cycles(_without_allowed(_project_graph()))
+    found = cycles(import_graph(project_modules()))
     assert not found, "import circles:\n" + "\n".join(" -> ".join(c) for c in found)
-
-
-def test_every_allowed_edge_still_closes_a_circle() -> None:
-    graph = _project_graph()
-    groups = strongly_connected(graph)
-    stale = [
-        (a, b)
-        for a, b in ALLOWED
-        if b not in graph.get(a, set()) or not any({a, b} <= group for group in groups)
-    ]
-    assert not stale, f"no longer a circle, delete from ALLOWED: {stale}"
 
 
 def _write(root: Path, files: dict[str, str]) -> None:

@@ -6,6 +6,7 @@ each case is one that decoded (or blew up) before the limits of shared.contract.
 
 from __future__ import annotations
 
+import gc
 import sqlite3
 import time
 from pathlib import Path
@@ -105,6 +106,24 @@ def test_nested_empty_arrays_stop_at_the_container_budget() -> None:
     payload = raw_wire(SceneUpdate.SCHEMA, "references", nested, **SCENE)
     assert len(payload) < limits.MAX_SMALL_PAYLOAD
     refused(payload, SceneUpdate, f"more than {limits.MAX_CONTAINERS} arrays and maps")
+
+
+@pytest.mark.parametrize("collector_on", [True, False], ids=["collector-on", "collector-off"])
+def test_decoding_leaves_the_garbage_collector_as_it_found_it(collector_on: bool) -> None:
+    # The codec pauses the collector while msgpack builds containers; neither a decoded message
+    # nor a refused one may leave it switched the other way.
+    good = encode(SceneUpdate((), 1.0, 1))
+    bad = b"\xdc\x00\x02\x90"  # an array, not a message
+    was = gc.isenabled()
+    try:
+        gc.enable() if collector_on else gc.disable()
+        decode(good, SceneUpdate)
+        assert gc.isenabled() is collector_on
+        with pytest.raises(DecodeError):
+            decode(bad, SceneUpdate)
+        assert gc.isenabled() is collector_on
+    finally:
+        gc.enable() if was else gc.disable()
 
 
 def test_a_demonstration_with_samples_may_hold_many_containers() -> None:

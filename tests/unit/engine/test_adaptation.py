@@ -15,6 +15,7 @@ from shared.engine import (
     UnknownReference,
     adapt,
 )
+from shared.engine.equilibrium import solve_equilibrium
 from shared.engine.examples import moved_target_scene, pick_and_place
 from shared.engine.model import Demonstration
 from shared.engine.pose import pose_compose, quat_angle, relative_pose
@@ -141,6 +142,8 @@ def test_a_moved_demonstration_reference_repels_samples_it_is_not_linked_to(
 ) -> None:
     # The box stands beside the path, linked to no sample; moved onto the approach, it becomes
     # an obstacle for every sample. The target, by contrast, never repels the samples it holds.
+    # The rest state comes from the direct solver (0.2 s; the RK4 run to the same state takes
+    # ~29,000 steps, 4 s): test_equilibrium holds the two equal.
     sim = ParticleSimulation(demo)
     approach = demo.poses[demo.n // 5, :3]
     box = demo.reference("box")
@@ -150,7 +153,7 @@ def test_a_moved_demonstration_reference_repels_samples_it_is_not_linked_to(
     moved = Reference("box", np.concatenate((approach, box.pose[3:])), box.radius)
     refs = [moved if r.id == "box" else r for r in demo.references]
     sim.set_scene(Scene.of(refs, demo.poses[0]))
-    assert sim.run()
+    assert solve_equilibrium(sim).converged
     out = sim.poses()
     candidates = sim.links.obstacle_candidate[:, 2]
     gap = np.linalg.norm(out[candidates, :3] - approach, axis=1)
