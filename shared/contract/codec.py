@@ -140,9 +140,9 @@ def _collector_paused() -> Iterator[None]:
     """Python's cyclic garbage collector off while msgpack builds containers, on again after
     (unless it was off already). Each allocation of a container can trigger a collection that
     walks everything built so far: a 1 MB payload of a million nested empty arrays unpacked in
-    1.6–1.7 s with it and 0.3–0.5 s without (2-core machine). The pause lasts one bounded unpack (at most
-    MAX_SAMPLE_CONTAINERS containers); a thread that decodes at the same time at worst sees the
-    collector back on early."""
+    1.6–1.7 s with it and 0.3–0.5 s without (2-core machine). The pause lasts one bounded
+    unpack (at most MAX_SAMPLE_CONTAINERS containers); a thread that decodes at the same time
+    at worst sees the collector back on early."""
     was_on = gc.isenabled()
     gc.disable()
     try:
