@@ -151,13 +151,212 @@ def largest_diagonal(m: Array, b: int) -> float:
     return largest
 
 
+# -- block band matrices: 3×3 blocks ------------------------------------------------------------
+# The Newton systems of the direct solve are block band matrices of 3×3 blocks (one block per pair
+# of samples a link joins). Storage: an (n, 2R + 1, 3, 3) array ``B`` with block (i, j) at
+# ``B[i, j − i + R]``, |j − i| ≤ R (the block half-bandwidth, the links' reach). Elimination
+# block by block does the arithmetic of the scalar routines above in fixed-size 3×3 operations
+# that LLVM unrolls, instead of scalar loops a few iterations long: ~5× fewer operations for LU
+# (no fill-in without pivoting) and none of the index arithmetic per element.
+
+
 @_jit
-def is_symmetric(m: Array, b: int, rtol: float) -> bool:
-    """Whether every |M_rc − M_cr| ≤ rtol·max|M_ii| (then Cholesky may replace LU)."""
-    limit = rtol * max(largest_diagonal(m, b), 1.0)
-    n = m.shape[0]
-    for r in range(n):
-        for c in range(r + 1, min(r + b, n - 1) + 1):
-            if abs(m[r, c - r + b] - m[c, r - c + b]) > limit:
-                return False
+def _inverse3(a: Array, out: Array) -> bool:
+    """``out = a⁻¹`` for a 3×3 ``a`` by cofactors; False when ``a`` is numerically singular
+    (|det| ≤ 10⁻¹³·‖a‖³, or not finite)."""
+    c00 = a[1, 1] * a[2, 2] - a[1, 2] * a[2, 1]
+    c01 = a[1, 2] * a[2, 0] - a[1, 0] * a[2, 2]
+    c02 = a[1, 0] * a[2, 1] - a[1, 1] * a[2, 0]
+    det = a[0, 0] * c00 + a[0, 1] * c01 + a[0, 2] * c02
+    scale = 0.0
+    for r in range(3):
+        for c in range(3):
+            scale = max(scale, abs(a[r, c]))
+    if not abs(det) > 1e-13 * scale * scale * scale or not np.isfinite(det):
+        return False
+    inv = 1.0 / det
+    out[0, 0] = c00 * inv
+    out[1, 0] = c01 * inv
+    out[2, 0] = c02 * inv
+    out[0, 1] = (a[0, 2] * a[2, 1] - a[0, 1] * a[2, 2]) * inv
+    out[1, 1] = (a[0, 0] * a[2, 2] - a[0, 2] * a[2, 0]) * inv
+    out[2, 1] = (a[0, 1] * a[2, 0] - a[0, 0] * a[2, 1]) * inv
+    out[0, 2] = (a[0, 1] * a[1, 2] - a[0, 2] * a[1, 1]) * inv
+    out[1, 2] = (a[0, 2] * a[1, 0] - a[0, 0] * a[1, 2]) * inv
+    out[2, 2] = (a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]) * inv
+    return True
+
+
+@_jit
+def _matmul3(a: Array, b: Array, out: Array) -> None:
+    """``out = a·b`` for 3×3 blocks (``out`` distinct from both)."""
+    for r in range(3):
+        for c in range(3):
+            out[r, c] = (a[r, 0] * b[0, c] + a[r, 1] * b[1, c]) + a[r, 2] * b[2, c]
+
+
+@_jit
+def _subtract_product3(acc: Array, a: Array, b: Array) -> None:
+    """``acc −= a·b`` for 3×3 blocks."""
+    for r in range(3):
+        for c in range(3):
+            acc[r, c] -= (a[r, 0] * b[0, c] + a[r, 1] * b[1, c]) + a[r, 2] * b[2, c]
+
+
+@_jit
+def block_lu_factor(blocks: Array, inverses: Array) -> bool:
+    """Block LU without pivoting of the block band matrix ``blocks`` in place.
+
+    On return the blocks below the diagonal hold L's multipliers, those above U, and
+    ``inverses[i]`` the inverse of U's diagonal block i. False when a diagonal block turns
+    numerically singular (:func:`_inverse3`): a matrix that needs pivoting between samples (then
+    :func:`lu_factor` of its scalar storage), or a singular one.
+    """
+    n, width = blocks.shape[0], blocks.shape[1]
+    reach = width // 2
+    scratch = np.empty((3, 3))
+    for k in range(n):
+        if not _inverse3(blocks[k, reach], inverses[k]):
+            return False
+        for i in range(k + 1, min(k + reach, n - 1) + 1):
+            multiplier = blocks[i, k - i + reach]
+            _matmul3(multiplier, inverses[k], scratch)
+            for r in range(3):
+                for c in range(3):
+                    multiplier[r, c] = scratch[r, c]
+            for j in range(k + 1, min(k + reach, n - 1) + 1):
+                _subtract_product3(blocks[i, j - i + reach], scratch, blocks[k, j - k + reach])
+    return True
+
+
+@_jit
+def block_lu_solve(blocks: Array, inverses: Array, rhs: Array) -> None:
+    """Solve ``A·x = rhs`` in place (rhs (n, 3)) with the factors of :func:`block_lu_factor`."""
+    n, width = blocks.shape[0], blocks.shape[1]
+    reach = width // 2
+    y = np.empty(3)
+    for i in range(n):
+        for k in range(max(0, i - reach), i):
+            mult = blocks[i, k - i + reach]
+            for r in range(3):
+                rhs[i, r] -= (mult[r, 0] * rhs[k, 0] + mult[r, 1] * rhs[k, 1]) + mult[r, 2] * rhs[
+                    k, 2
+                ]
+    for i in range(n - 1, -1, -1):
+        for r in range(3):
+            y[r] = rhs[i, r]
+        for j in range(i + 1, min(i + reach, n - 1) + 1):
+            u = blocks[i, j - i + reach]
+            for r in range(3):
+                y[r] -= (u[r, 0] * rhs[j, 0] + u[r, 1] * rhs[j, 1]) + u[r, 2] * rhs[j, 2]
+        inv = inverses[i]
+        for r in range(3):
+            rhs[i, r] = (inv[r, 0] * y[0] + inv[r, 1] * y[1]) + inv[r, 2] * y[2]
+
+
+@_jit
+def block_cholesky_factor(blocks: Array, shift: float, chol: Array) -> bool:
+    """Block Cholesky factor of ``(B + Bᵀ)/2 + shift·I`` for the block band matrix ``blocks``
+    (read only); ``chol`` (n, R + 1, 3, 3) receives L with block (i, j ≤ i) at
+    ``chol[i, j − i + R]``, its diagonal blocks lower triangular. False when the matrix is not
+    positive definite (a pivot ≤ 0 or not finite): the test of a minimum."""
+    n, width = blocks.shape[0], blocks.shape[1]
+    reach = width // 2
+    x = np.empty((3, 3))
+    for j in range(n):
+        for i in range(j, min(j + reach, n - 1) + 1):
+            # The symmetric part at block (i, j): (B_ij + B_jiᵀ)/2.
+            bij, bji = blocks[i, j - i + reach], blocks[j, i - j + reach]
+            for r in range(3):
+                for c in range(3):
+                    x[r, c] = 0.5 * (bij[r, c] + bji[c, r])
+            for k in range(max(0, i - reach), j):
+                lik, ljk = chol[i, k - i + reach], chol[j, k - j + reach]
+                for r in range(3):
+                    for c in range(3):
+                        x[r, c] -= (lik[r, 0] * ljk[c, 0] + lik[r, 1] * ljk[c, 1]) + lik[
+                            r, 2
+                        ] * ljk[c, 2]
+            out = chol[i, j - i + reach]
+            if i == j:
+                # 3×3 Cholesky of x + shift·I.
+                for c in range(3):
+                    s = x[c, c] + shift
+                    for k in range(c):
+                        s -= out[c, k] * out[c, k]
+                    if not s > 0.0 or not np.isfinite(s):
+                        return False
+                    out[c, c] = np.sqrt(s)
+                    for r in range(c + 1, 3):
+                        t = x[r, c]
+                        for k in range(c):
+                            t -= out[r, k] * out[c, k]
+                        out[r, c] = t / out[c, c]
+                    for r in range(c):
+                        out[r, c] = 0.0
+            else:
+                # L_ij = x·L_jj⁻ᵀ: solve L_ij·L_jjᵀ = x row by row.
+                ljj = chol[j, reach]
+                for r in range(3):
+                    for c in range(3):
+                        t = x[r, c]
+                        for k in range(c):
+                            t -= out[r, k] * ljj[c, k]
+                        out[r, c] = t / ljj[c, c]
+    return True
+
+
+@_jit
+def block_cholesky_solve(chol: Array, rhs: Array) -> None:
+    """Solve ``L·Lᵀ·x = rhs`` in place (rhs (n, 3)) with :func:`block_cholesky_factor`'s L."""
+    n = chol.shape[0]
+    reach = chol.shape[1] - 1
+    for i in range(n):
+        for k in range(max(0, i - reach), i):
+            lik = chol[i, k - i + reach]
+            for r in range(3):
+                rhs[i, r] -= (lik[r, 0] * rhs[k, 0] + lik[r, 1] * rhs[k, 1]) + lik[r, 2] * rhs[k, 2]
+        lii = chol[i, reach]
+        for r in range(3):
+            t = rhs[i, r]
+            for k in range(r):
+                t -= lii[r, k] * rhs[i, k]
+            rhs[i, r] = t / lii[r, r]
+    for i in range(n - 1, -1, -1):
+        for j in range(i + 1, min(i + reach, n - 1) + 1):
+            lji = chol[j, i - j + reach]
+            for r in range(3):
+                rhs[i, r] -= (lji[0, r] * rhs[j, 0] + lji[1, r] * rhs[j, 1]) + lji[2, r] * rhs[j, 2]
+        lii = chol[i, reach]
+        for r in range(2, -1, -1):
+            t = rhs[i, r]
+            for k in range(r + 1, 3):
+                t -= lii[k, r] * rhs[i, k]
+            rhs[i, r] = t / lii[r, r]
+
+
+@_jit
+def block_largest_diagonal(blocks: Array) -> float:
+    """max |M_ii| over the scalar diagonal of the block band matrix ``blocks``."""
+    reach = blocks.shape[1] // 2
+    largest = 0.0
+    for i in range(blocks.shape[0]):
+        for c in range(3):
+            largest = max(largest, abs(blocks[i, reach, c, c]))
+    return largest
+
+
+@_jit
+def block_is_symmetric(blocks: Array, rtol: float) -> bool:
+    """Whether every |M_rc − M_cr| ≤ rtol·max(max|M_ii|, 1) (then Cholesky may replace LU)."""
+    limit = rtol * max(block_largest_diagonal(blocks), 1.0)
+    n, width = blocks.shape[0], blocks.shape[1]
+    reach = width // 2
+    for i in range(n):
+        for j in range(i, min(i + reach, n - 1) + 1):
+            bij, bji = blocks[i, j - i + reach], blocks[j, i - j + reach]
+            for r in range(3):
+                for c in range(3):
+                    if abs(bij[r, c] - bji[c, r]) > limit:
+                        return False
     return True

@@ -523,17 +523,20 @@ def solve_equilibrium(
     kernel = sim.kernel
     if kernel is not None and solve_fast.available():
         # Compiled end to end (:mod:`.solve_fast`): the same iterations in one call.
-        links = sim.links
-        p, q, F, tau, rot_iterations, pos_iterations, rot_ok, pos_ok = solve_fast.solve(
+        found = solve_fast.solve(
             kernel.model,
             kernel.scene(sim.slot_poses, sim.obstacles),
             sim.state.p,
             sim.state.q,
-            solve_fast.link_reach(links.n, links.receiver, links.source),
             max_iterations,
             tol,
         )
-        F, tau = sim.set_rest_state(p, q, (F, tau))
+        largest = max(found.max_force, found.max_torque)
+        norms = (largest, found.norm_force, found.norm_torque)
+        sim.set_rest_state(found.p, found.q, (found.F, found.tau), norms)
+        rot_iterations, pos_iterations = found.rotation_iterations, found.position_iterations
+        rot_ok, pos_ok = found.rotation_ok, found.position_ok
+        max_force, max_torque = found.max_force, found.max_torque
     else:
         prob = _Problem(sim)
         q, rot_iterations, rot_ok = _solve_rotations(prob, sim.state.q.copy(), max_iterations, tol)
@@ -541,7 +544,7 @@ def solve_equilibrium(
             prob, sim.state.p.copy(), q, max_iterations, tol
         )
         F, tau = sim.set_rest_state(p, q)
-    max_force, max_torque = _max_norm(F), _max_norm(tau)
+        max_force, max_torque = _max_norm(F), _max_norm(tau)
     seconds = time.perf_counter() - t0
     return SolveReport(
         iterations=rot_iterations + pos_iterations,

@@ -222,7 +222,11 @@ class ParticleSimulation:
         return self._fast
 
     def set_rest_state(
-        self, p: Array, q: Array, wrench: tuple[Array, Array] | None = None
+        self,
+        p: Array,
+        q: Array,
+        wrench: tuple[Array, Array] | None = None,
+        norms: tuple[float, float, float] | None = None,
     ) -> tuple[Array, Array]:
         """Put the particles at rest at positions ``p`` (n, 3) and orientations ``q`` (n, 4),
         and return the conservative force and torque (n, 3) there.
@@ -230,13 +234,17 @@ class ParticleSimulation:
         This is how a direct solver (:mod:`shared.engine.equilibrium`) hands its equilibrium
         back: the stop test then judges that state, and stepping continues online from it.
         ``wrench``: the forces at (p, q) when the solver has them already (as :meth:`forces`
-        computes them, or the compiled kernel's, equal to rounding).
+        computes them, or the compiled kernel's, equal to rounding), and ``norms`` the largest
+        |F| or |τ| of a sample and the norms ‖F‖, ‖τ‖ with it.
         """
         zeros = np.zeros_like(p)
         self.state = State(p=p, q=q, v=zeros, w=zeros.copy())
         F, tau = self.forces(self.state) if wrench is None else wrench
         self._accel = (F, tau)
-        self._update_residuals(F, tau)
+        if norms is None:
+            self._update_residuals(F, tau)
+        else:
+            self._set_residuals(*norms)
         self._at_rest = True
         return F, tau
 

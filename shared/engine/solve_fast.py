@@ -10,9 +10,9 @@ forces at the rest state that the stop test then reads. The reference builds spa
 matrices, LAPACK band storage and a few dozen temporary arrays per iteration; at n = 1,000 that
 Python around NumPy was ~6 ms of a ~7 ms solve, the arithmetic a few hundred microseconds.
 
-The links reach ``reach`` samples along the chain (1 for the successor links; the band's
-half-bandwidth is 3·reach + 2): the Jacobians are assembled link by link from each link's receiver
-and source, so links between samples further apart only widen the band.
+The links reach ``reach`` samples along the chain (1 for the successor links; the blocks' band
+half-width), found from the links themselves: the Jacobians are assembled link by link from each
+link's receiver and source, so links between samples further apart only widen the band.
 
 Arguments cross into numba as plain tuples of :class:`.fast.LinkModel` and
 :class:`.fast.SceneArrays` (see :mod:`.fast` for why), and the kernels share its force
@@ -23,15 +23,20 @@ from __future__ import annotations
 
 import functools
 import logging
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .band import (
+    block_cholesky_factor,
+    block_cholesky_solve,
+    block_is_symmetric,
+    block_largest_diagonal,
+    block_lu_factor,
+    block_lu_solve,
     cholesky_factor,
     cholesky_solve,
-    is_symmetric,
     largest_diagonal,
     lu_factor,
     lu_solve,
@@ -58,7 +63,7 @@ logger = logging.getLogger(__name__)
 # The reference's constants (:mod:`.equilibrium`), as literals: numba freezes globals.
 _ARMIJO = 1e-4
 _MAX_HALVINGS = 30
-_SMALL_ANGLE = 1e-4  # below it, the series of J_r⁻¹'s coefficient
+_SERIES_MAX = 0.03  # [rad] below it, the series of J_r⁻¹'s coefficient
 _MIN_OBSTACLE_D2 = 1e-12
 _SYMMETRIC_RTOL = 1e-14  # a Jacobian this symmetric is factored by Cholesky
 _PSD_SHIFT = 1e-10  # relative shift of the minimum test (a free rotation is neutral, not a saddle)
@@ -72,6 +77,22 @@ def _max_row_norm(x: Array) -> float:
     for i in range(x.shape[0]):
         largest = max(largest, (x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]) + x[i, 2] * x[i, 2])
     return float(np.sqrt(largest))
+
+
+@_jit
+def _subtract_from(a: Array, x: Array) -> None:
+    """``x ← a − x`` elementwise."""
+    af, xf = a.reshape(-1), x.reshape(-1)
+    for k in range(af.size):
+        xf[k] = af[k] - xf[k]
+
+
+@_jit
+def _along(x: Array, direction: Array, alpha: float, out: Array) -> None:
+    """``out = x + α·direction`` elementwise."""
+    xf, df, of = x.reshape(-1), direction.reshape(-1), out.reshape(-1)
+    for k in range(xf.size):
+        of[k] = xf[k] + alpha * df[k]
 
 
 @_jit
@@ -138,70 +159,90 @@ def _torque(model: LinkModel, r: Array, tau: Array) -> float:
 
 
 @_jit
-def _rotation_jacobian(model: LinkModel, r: Array, b: int, m: Array) -> None:
-    """−∂τ/∂δ (3n × 3n) at link errors ``r`` into band storage ``m`` (half-bandwidth ``b``).
+def _inv_jacobian_right(x: float, y: float, z: float, out: Array) -> None:
+    """``out = J_r⁻¹(r)`` (3×3) of SO(3) at the rotation vector r = (x, y, z) [rad]:
+    ``(1 − c·θ²)·I + ½[r]× + c·r·rᵀ``, ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``, its series
+    ``1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600`` below 0.03 rad, where the first dropped term is
+    below 10⁻¹⁹ relative (most links near a rest state: no cos or sin, which cost more than
+    the rest of the link)."""
+    theta2 = (x * x + y * y) + z * z
+    if theta2 < _SERIES_MAX * _SERIES_MAX:
+        c = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
+    else:
+        theta = np.sqrt(theta2)
+        c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
+    d = 1.0 - c * theta2
+    out[0, 0], out[0, 1], out[0, 2] = d + c * x * x, c * x * y - 0.5 * z, c * x * z + 0.5 * y
+    out[1, 0], out[1, 1], out[1, 2] = c * y * x + 0.5 * z, d + c * y * y, c * y * z - 0.5 * x
+    out[2, 0], out[2, 1], out[2, 2] = c * z * x - 0.5 * y, c * z * y + 0.5 * x, d + c * z * z
+
+
+@_jit
+def _rotation_jacobian(model: LinkModel, r: Array, blocks: Array) -> None:
+    """−∂τ/∂δ (3n × 3n) at link errors ``r`` into block band storage ``blocks`` (:mod:`.band`).
 
     A link l with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source
-    j, ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j), with
-    ``J_r⁻¹(r) = (1 − c·θ²)·I + ½[r]× + c·r·rᵀ``, ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``.
+    j, ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j) (III-B's torque differentiated on the manifold).
     """
-    n = m.shape[0] // 3
-    m[:] = 0.0
+    n, reach = blocks.shape[0], blocks.shape[1] // 2
+    blocks[:] = 0.0
     jac = np.empty((3, 3))
     for i in range(n):
         for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
             link = model.row_link[jj]
-            x, y, z = r[link, 0], r[link, 1], r[link, 2]
-            theta2 = (x * x + y * y) + z * z
-            theta = np.sqrt(theta2)
-            if theta < _SMALL_ANGLE:
-                c = 1.0 / 12.0 + theta2 / 720.0
-            else:
-                c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-            d = 1.0 - c * theta2
-            jac[0, 0], jac[0, 1], jac[0, 2] = (
-                d + c * x * x,
-                c * x * y - 0.5 * z,
-                c * x * z + 0.5 * y,
-            )
-            jac[1, 0], jac[1, 1], jac[1, 2] = (
-                c * y * x + 0.5 * z,
-                d + c * y * y,
-                c * y * z - 0.5 * x,
-            )
-            jac[2, 0], jac[2, 1], jac[2, 2] = (
-                c * z * x - 0.5 * y,
-                c * z * y + 0.5 * x,
-                d + c * z * z,
-            )
+            _inv_jacobian_right(r[link, 0], r[link, 1], r[link, 2], jac)
             g = model.gain_rot[link]
             j = model.source[link]
+            diagonal = blocks[i, reach]
             for a in range(3):
-                row = 3 * i + a
                 for e in range(3):
-                    m[row, 3 * i + e - row + b] += g * jac[a, e]
-                    if j < n:
-                        m[row, 3 * j + e - row + b] -= g * jac[e, a]
+                    diagonal[a, e] += g * jac[a, e]
+            if j < n:
+                off = blocks[i, j - i + reach]
+                for a in range(3):
+                    for e in range(3):
+                        off[a, e] -= g * jac[e, a]
 
 
 @_jit
-def _minimum(m: Array, b: int, chol: Array) -> bool:
-    """Whether the symmetric part of band matrix ``m`` has no negative curvature: Cholesky of
-    it plus 10⁻¹⁰·max|M_ii|·I (a minimum or a neutral direction passes, a saddle fails)."""
-    return cholesky_factor(m, b, _PSD_SHIFT * largest_diagonal(m, b), chol)
+def _minimum(blocks: Array, chol: Array) -> bool:
+    """Whether the symmetric part of the block band matrix ``blocks`` has no negative curvature:
+    Cholesky of it plus 10⁻¹⁰·max|M_ii|·I (a minimum or a neutral direction passes, a saddle
+    fails)."""
+    return block_cholesky_factor(blocks, _PSD_SHIFT * block_largest_diagonal(blocks), chol)
 
 
 @_jit
-def _newton_step(m: Array, b: int, rhs: Array, pivots: NDArray[np.intp], lower: Array,
-                 chol: Array) -> bool:  # fmt: skip
-    """Solve the band system ``m·x = rhs`` in place: Cholesky when ``m`` is symmetric and
-    positive definite (half the work), else LU with partial pivoting. False when singular."""
-    if is_symmetric(m, b, _SYMMETRIC_RTOL) and cholesky_factor(m, b, 0.0, chol):
-        cholesky_solve(chol, b, rhs)
+def _newton_step(blocks: Array, rhs: Array, inverses: Array, chol: Array) -> bool:
+    """Solve the block band system ``blocks·x = rhs`` (rhs (n, 3)) in place: Cholesky when it is
+    symmetric and positive definite (half the work), else block LU; False when that needs
+    pivoting between samples or the matrix is singular (``blocks`` is then overwritten)."""
+    if block_is_symmetric(blocks, _SYMMETRIC_RTOL) and block_cholesky_factor(blocks, 0.0, chol):
+        block_cholesky_solve(chol, rhs)
         return True
+    if not block_lu_factor(blocks, inverses):
+        return False
+    block_lu_solve(blocks, inverses, rhs)
+    return True
+
+
+@_jit
+def _pivoted_step(blocks: Array, rhs: Array) -> bool:
+    """Solve ``blocks·x = rhs`` in place by scalar band LU with partial pivoting (LAPACK's
+    ``dgbtrf`` way): the fallback where block LU finds a singular diagonal block."""
+    n, reach = blocks.shape[0], blocks.shape[1] // 2
+    b = 3 * reach + 2
+    m = np.zeros((3 * n, storage_width(b)))
+    for i in range(n):
+        for j in range(max(0, i - reach), min(i + reach, n - 1) + 1):
+            block = blocks[i, j - i + reach]
+            for a in range(3):
+                for c in range(3):
+                    m[3 * i + a, 3 * (j - i) + c - a + b] = block[a, c]
+    pivots, lower = np.empty(3 * n, dtype=np.intp), np.empty((3 * n, b))
     if not lu_factor(m, b, pivots, lower):
         return False
-    lu_solve(m, b, pivots, lower, rhs)
+    lu_solve(m, b, pivots, lower, rhs.reshape((3 * n, 1)))
     return True
 
 
@@ -229,11 +270,9 @@ def _solve_rotations(
     whether the result is a minimum of U with every torque below ``tol``."""
     n = q.shape[0]
     links = model.source.shape[0]
-    b = 3 * reach + 2
-    m = np.empty((3 * n, storage_width(b)))
-    pivots = np.empty(3 * n, dtype=np.intp)
-    lower = np.empty((3 * n, b))
-    chol = np.empty((3 * n, b + 1))
+    blocks = np.empty((n, 2 * reach + 1, 3, 3))
+    inverses = np.empty((n, 3, 3))
+    chol = np.empty((n, reach + 1, 3, 3))
     r, r_new = np.empty((links, 3)), np.empty((links, 3))
     tau, tau_new = np.empty((n, 3)), np.empty((n, 3))
     delta = np.empty((n, 3))
@@ -243,10 +282,13 @@ def _solve_rotations(
     iterations = 0
     while _max_row_norm(tau) > tol and iterations < max_iterations:
         iterations += 1
-        _rotation_jacobian(model, r, b, m)
+        _rotation_jacobian(model, r, blocks)
         _copy(delta, tau)
-        if not _newton_step(m, b, delta.reshape((3 * n, 1)), pivots, lower, chol):
-            break  # singular: nothing holds some rotation, and it is not at rest either
+        if not _newton_step(blocks, delta, inverses, chol):
+            _rotation_jacobian(model, r, blocks)
+            _copy(delta, tau)
+            if not _pivoted_step(blocks, delta):
+                break  # singular: nothing holds some rotation, and it is not at rest either
         alpha = 1.0
         accepted = False
         for _ in range(_MAX_HALVINGS):
@@ -265,8 +307,8 @@ def _solve_rotations(
         merit = merit_new
     if _max_row_norm(tau) > tol:
         return iterations, False
-    _rotation_jacobian(model, r, b, m)
-    return iterations, _minimum(m, b, chol)
+    _rotation_jacobian(model, r, blocks)
+    return iterations, _minimum(blocks, chol)
 
 
 # -- positions ---------------------------------------------------------------------------------
@@ -348,29 +390,29 @@ def _obstacle_energy(model: LinkModel, scene: SceneArrays, p: Array) -> float:
 
 @_jit
 def _position_jacobian(
-    model: LinkModel, scene: SceneArrays, p: Array, a: Array, reach: int, convex: bool, m: Array
+    model: LinkModel, scene: SceneArrays, p: Array, a: Array, convex: bool, blocks: Array
 ) -> bool:
-    """−∂F/∂p = A ⊗ I₃ − ∂F_c/∂p (3n × 3n) into band storage ``m`` (half-bandwidth
-    3·reach + 2); False (``m`` holding A ⊗ I₃ only) when no obstacle acts on any sample.
+    """−∂F/∂p = A ⊗ I₃ − ∂F_c/∂p (3n × 3n) into block band storage ``blocks``; False
+    (``blocks`` holding A ⊗ I₃ only) when no obstacle acts on any sample.
 
     ``∂F_c/∂p = k·(s·I + s'/d·(p − p_o)(p − p_o)ᵀ)`` per acting pair, s = 1/d² (− 1/(2R·d)
     shifted); ``convex`` keeps only its radial part ``(s + s'·d)·uuᵀ`` (see
     :meth:`.equilibrium._Problem.obstacle_jacobian`).
     """
-    n = p.shape[0]
-    b = 3 * reach + 2
-    m[:] = 0.0
+    n, reach = blocks.shape[0], blocks.shape[1] // 2
+    blocks[:] = 0.0
     for i in range(n):
         for j in range(max(0, i - reach), min(i + reach, n - 1) + 1):
             w = a[i, j - i + reach]
             for c in range(3):
-                m[3 * i + c, 3 * j + c - 3 * i - c + b] = w
+                blocks[i, j - i + reach, c, c] = w
     k = model.k_collision
     obs = scene.obs_pos
     if obs.shape[0] == 0 or k == 0.0:
         return False
     acting = False
     for i in range(n):
+        diagonal = blocks[i, reach]
         for o in range(obs.shape[0]):
             diff = (p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2])
             d2 = max((diff[0] * diff[0] + diff[1] * diff[1]) + diff[2] * diff[2], _MIN_OBSTACLE_D2)
@@ -385,31 +427,47 @@ def _position_jacobian(
                 s = s - k / (d * cutoff)
                 ds_over_d = ds_over_d + k / (d2 * d * cutoff)
             for e in range(3):
-                row = 3 * i + e
                 for c in range(3):
                     if convex:
                         jac = (s + ds_over_d * d2) / d2 * diff[e] * diff[c]
                     else:
                         jac = ds_over_d * diff[e] * diff[c] + (s if e == c else 0.0)
-                    m[row, c - e + b] -= jac
+                    diagonal[e, c] -= jac
     return acting
 
 
 @_jit
-def _shifted_solve(m: Array, b: int, rhs: Array, chol: Array) -> tuple[bool, bool]:
-    """Solve ``(M + μI)·x = rhs`` in place for the symmetric part of band matrix ``m``, μ = 0 if
-    it is positive definite, else the first 10⁻³·max|M_ii|·2^k that makes it so. Returns whether
-    a shift worked and whether μ = 0 (the exact Newton step)."""
-    scale = largest_diagonal(m, b)
-    if scale == 0.0:
-        scale = 1.0
+def _shifted_scale(largest: float) -> float:
+    """The first shift of :func:`_shifted_solve`: 10⁻³·max|M_ii| (10⁻³ for a zero diagonal)."""
+    return 1e-3 * (largest if largest != 0.0 else 1.0)
+
+
+@_jit
+def _shifted_solve(a: Array, reach: int, rhs: Array, chol: Array) -> tuple[bool, bool]:
+    """Solve ``(A + μI)·x = rhs`` in place (A n × n in scalar band storage), μ = 0 if A is
+    positive definite, else the first 10⁻³·max|A_ii|·2^k that makes it so. Returns whether a
+    shift worked and whether μ = 0 (the exact Newton step)."""
+    first = _shifted_scale(largest_diagonal(a, reach))
     mu = 0.0
     for _ in range(_MAX_SHIFTS):
-        if cholesky_factor(m, b, mu, chol):
-            cholesky_solve(chol, b, rhs)
+        if cholesky_factor(a, reach, mu, chol):
+            cholesky_solve(chol, reach, rhs)
             return True, mu == 0.0
-        mu = 1e-3 * scale if mu == 0.0 else 2.0 * mu
+        mu = first if mu == 0.0 else 2.0 * mu
     return False, False
+
+
+@_jit
+def _shifted_block_solve(blocks: Array, rhs: Array, chol: Array) -> bool:
+    """:func:`_shifted_solve` for a block band matrix (its symmetric part) and rhs (n, 3)."""
+    first = _shifted_scale(block_largest_diagonal(blocks))
+    mu = 0.0
+    for _ in range(_MAX_SHIFTS):
+        if block_cholesky_factor(blocks, mu, chol):
+            block_cholesky_solve(chol, rhs)
+            return True
+        mu = first if mu == 0.0 else 2.0 * mu
+    return False
 
 
 @_jit
@@ -426,17 +484,15 @@ def _solve_positions(
     Armijo line search on Φ (:func:`.equilibrium._solve_positions`); ``p`` (n, 3) updated in
     place. Returns the iterations and whether the result is a minimum with |F| ≤ ``tol``."""
     n = p.shape[0]
-    b = 3 * reach + 2
     a, rhs = _position_system(model, scene.slots, q, reach)
-    m = np.empty((3 * n, storage_width(b)))
-    chol = np.empty((3 * n, b + 1))
+    blocks = np.empty((n, 2 * reach + 1, 3, 3))
+    chol = np.empty((n, reach + 1, 3, 3))
     chol_a = np.empty((n, reach + 1))
     f_links, force = np.empty((n, 3)), np.empty((n, 3))
     f_links_new, force_new = np.empty((n, 3)), np.empty((n, 3))
     step, a_step, p_new = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
     _band_times(a, reach, p, f_links)
-    for k in range(3 * n):
-        f_links.reshape(-1)[k] = rhs.reshape(-1)[k] - f_links.reshape(-1)[k]
+    _subtract_from(rhs, f_links)
     _copy(force, f_links)
     _add_obstacle_forces(model, scene, p, force)
     phi = _obstacle_energy(model, scene, p)
@@ -444,17 +500,16 @@ def _solve_positions(
     while _max_row_norm(force) > tol and iterations < max_iterations:
         iterations += 1
         _copy(step, force)
-        if not _position_jacobian(model, scene, p, a, reach, False, m):
+        if not _position_jacobian(model, scene, p, a, False, blocks):
             # Links only: A is the same n × n band matrix for x, y and z.
             solved, definite = _shifted_solve(a, reach, step, chol_a)
-        elif cholesky_factor(m, b, 0.0, chol):
-            cholesky_solve(chol, b, step.reshape((3 * n, 1)))
+        elif block_cholesky_factor(blocks, 0.0, chol):
+            block_cholesky_solve(chol, step)
             solved, definite = True, True
         else:
             # Indefinite (a sample on an obstacle's flank): the convexified Hessian instead.
-            _position_jacobian(model, scene, p, a, reach, True, m)
-            solved, _ = _shifted_solve(m, b, step.reshape((3 * n, 1)), chol)
-            definite = False
+            _position_jacobian(model, scene, p, a, True, blocks)
+            solved, definite = _shifted_block_solve(blocks, step, chol), False
         if not solved:
             break
         _band_times(a, reach, step, a_step)
@@ -465,9 +520,8 @@ def _solve_positions(
         alpha = 1.0
         accepted = False
         for _ in range(_MAX_HALVINGS):
-            for k in range(3 * n):
-                p_new.reshape(-1)[k] = p.reshape(-1)[k] + alpha * step.reshape(-1)[k]
-                f_links_new.reshape(-1)[k] = f_links.reshape(-1)[k] - alpha * a_step.reshape(-1)[k]
+            _along(p, step, alpha, p_new)
+            _along(f_links, a_step, -alpha, f_links_new)
             _copy(force_new, f_links_new)
             _add_obstacle_forces(model, scene, p_new, force_new)
             phi_new = _obstacle_energy(model, scene, p_new)
@@ -489,83 +543,110 @@ def _solve_positions(
         phi = phi_new
     # The force was updated incrementally; recompute it afresh for the convergence test.
     _band_times(a, reach, p, force)
-    for k in range(3 * n):
-        force.reshape(-1)[k] = rhs.reshape(-1)[k] - force.reshape(-1)[k]
+    _subtract_from(rhs, force)
     _add_obstacle_forces(model, scene, p, force)
     if _max_row_norm(force) > tol:
         return iterations, False
     # Links alone are positive definite whenever a reference holds the chain; only an
     # obstacle's negative sideways stiffness can make the rest state a saddle.
-    if not _position_jacobian(model, scene, p, a, reach, False, m):
+    if not _position_jacobian(model, scene, p, a, False, blocks):
         return iterations, True
-    return iterations, _minimum(m, b, chol)
+    return iterations, _minimum(blocks, chol)
 
 
 # -- entry point -------------------------------------------------------------------------------
 
 
 @_jit
-def _solve(
-    model: tuple[Any, ...],
-    scene: tuple[Any, ...],
-    p0: Array,
-    q0: Array,
-    reach: int,
-    max_iterations: int,
-    tol: float,
-) -> tuple[Array, Array, Array, Array, int, int, bool, bool]:
-    """Both phases from poses (p0, q0), then the conservative forces there (the RK4 kernel's).
+def _link_reach(model: LinkModel, n: int) -> int:
+    """How many samples along the chain the furthest link between particles reaches (≥ 1): the
+    block half-bandwidth of the Newton systems."""
+    reach = 1
+    for i in range(n):
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            j = model.source[model.row_link[jj]]
+            if j < n:
+                reach = max(reach, abs(j - i))
+    return reach
 
-    Returns p, q, F, τ, the rotation and position iterations, and whether each phase reached a
-    minimum within ``tol``.
-    """
+
+@_jit
+def _norms(x: Array) -> tuple[float, float]:
+    """Largest row norm and Frobenius norm of (n, 3) ``x``."""
+    largest = 0.0
+    total = 0.0
+    for i in range(x.shape[0]):
+        x2 = (x[i, 0] * x[i, 0] + x[i, 1] * x[i, 1]) + x[i, 2] * x[i, 2]
+        largest = max(largest, x2)
+        total += x2
+    return np.sqrt(largest), np.sqrt(total)
+
+
+@_jit
+def _solve(
+    model: tuple[Any, ...], scene: tuple[Any, ...], p0: Array, q0: Array, max_iterations: int,
+    tol: float,
+) -> tuple[Array, Array, Array, Array, tuple[int, int, bool, bool], tuple[float, float, float,
+           float]]:  # fmt: skip
+    """Both phases from poses (p0, q0), then the conservative forces there (the RK4 kernel's,
+    so that the stop test judges the solve by the step's own forces): see :class:`Solution`."""
     links = LinkModel(*model)
     arrays = SceneArrays(*scene)
     p, q = p0.copy(), q0.copy()
+    reach = _link_reach(links, p.shape[0])
     rot_iterations, rot_ok = _solve_rotations(links, arrays.slots, q, reach, max_iterations, tol)
     pos_iterations, pos_ok = _solve_positions(links, arrays, p, q, reach, max_iterations, tol)
     n = p.shape[0]
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
     _forces(links, arrays, Poses(p=p, q=q), out)
-    return p, q, out.F, out.tau, rot_iterations, pos_iterations, rot_ok, pos_ok
+    max_force, norm_force = _norms(out.F)
+    max_torque, norm_torque = _norms(out.tau)
+    return (
+        p,
+        q,
+        out.F,
+        out.tau,
+        (rot_iterations, pos_iterations, rot_ok, pos_ok),
+        (max_force, max_torque, norm_force, norm_torque),
+    )
 
 
-#: What :func:`solve` returns: p, q, F, τ, rotation and position iterations, rotation and
-#: position success.
-Solution = tuple[Array, Array, Array, Array, int, int, bool, bool]
+class Solution(NamedTuple):
+    """What :func:`solve` returns: the rest poses, the forces there, how each phase went."""
+
+    p: Array  # (n, 3) [m]
+    q: Array  # (n, 4) [xyzw]
+    F: Array  # (n, 3) net force [N]
+    tau: Array  # (n, 3) net torque [N·m]
+    rotation_iterations: int
+    position_iterations: int
+    rotation_ok: bool  # torques ≤ tol at a minimum of the rotation energy
+    position_ok: bool  # forces ≤ tol at a minimum of the position energy
+    max_force: float  # largest |F| of a sample [N]
+    max_torque: float  # largest |τ| of a sample [N·m]
+    norm_force: float  # ‖F‖ [N]
+    norm_torque: float  # ‖τ‖ [N·m]
 
 
 def solve(
-    model: LinkModel,
-    scene: tuple[Any, ...],
-    p: Array,
-    q: Array,
-    reach: int,
-    max_iterations: int,
-    tol: float,
+    model: LinkModel, scene: tuple[Any, ...], p: Array, q: Array, max_iterations: int, tol: float
 ) -> Solution:
-    """The equilibrium from poses ``p`` (n, 3), ``q`` (n, 4) in one compiled call, for links
-    that reach ``reach`` samples along the chain (``scene`` a plain :class:`SceneArrays`
-    tuple)."""
-    result: Solution = _solve(
+    """The equilibrium from poses ``p`` (n, 3), ``q`` (n, 4) in one compiled call (``scene`` a
+    plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it)."""
+    p_rest, q_rest, F, tau, phases, norms = _solve(
         tuple(model),
         scene,
         _kernel_array(p),  # one array type: no compilation for a read-only or strided input
         _kernel_array(q),
-        int(reach),
         int(max_iterations),
         float(tol),
     )
-    return result
+    return Solution(p_rest, q_rest, F, tau, *phases, *norms)
 
 
-def link_reach(n: int, receiver: NDArray[np.intp], source: NDArray[np.intp]) -> int:
-    """How many samples along the chain the furthest link between particles reaches (≥ 1): the
-    block half-bandwidth of the Newton systems."""
-    inner = source < n
-    if not inner.any():
-        return 1
-    return max(1, int(np.max(np.abs(source[inner] - receiver[inner]))))
+def link_reach(model: LinkModel) -> int:
+    """How many samples along the chain the furthest link between particles reaches (≥ 1)."""
+    return int(_link_reach(model, model.row_ptr.size - 1))
 
 
 @functools.cache
@@ -586,11 +667,9 @@ def available() -> bool:
             return False
         ball = Reference("ball", np.array([0.5, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
         sim.set_scene(Scene.of(list(moved_target_scene(demo).references.values()), None, [ball]))
-        links = sim.links
-        reach = link_reach(links.n, links.receiver, links.source)
         scene = kernel.scene(sim.slot_poses, sim.obstacles)
-        p, q, F, tau, *_ = solve(kernel.model, scene, sim.state.p, sim.state.q, reach, 50, 1e-10)
-        if not all(np.all(np.isfinite(x)) for x in (p, q, F, tau)):
+        found = solve(kernel.model, scene, sim.state.p, sim.state.q, 50, 1e-10)
+        if not all(np.all(np.isfinite(x)) for x in found[:4]):
             raise FloatingPointError("the compiled solve gave a non-finite result")
     except Exception as exc:
         logger.warning("numba solver failed to compile (%s: %s): using the numpy solve",

@@ -6,9 +6,13 @@ import numpy as np
 import pytest
 
 from shared.engine.band import (
+    block_cholesky_factor,
+    block_cholesky_solve,
+    block_is_symmetric,
+    block_lu_factor,
+    block_lu_solve,
     cholesky_factor,
     cholesky_solve,
-    is_symmetric,
     lu_factor,
     lu_solve,
     storage_width,
@@ -61,7 +65,6 @@ def test_cholesky_solves_the_symmetric_part_and_tells_a_minimum(b: int) -> None:
     spd += np.triu(_random_band(30, 2 * b, rng), 1) * 0.1  # antisymmetric noise is ignored...
     symmetric = 0.5 * (spd + spd.T)
     m = _band(spd, 2 * b)
-    assert not is_symmetric(m, 2 * b, 1e-14)
     chol = np.empty((30, 2 * b + 1))
     assert cholesky_factor(m, 2 * b, 0.0, chol)
     rhs = rng.normal(size=(30, 2))
@@ -70,6 +73,60 @@ def test_cholesky_solves_the_symmetric_part_and_tells_a_minimum(b: int) -> None:
     np.testing.assert_allclose(x, np.linalg.solve(symmetric, rhs), rtol=1e-9, atol=1e-12)
     # ... and an indefinite matrix fails, unless shifted past its smallest eigenvalue.
     indefinite = _band(symmetric - 1.01 * np.linalg.eigvalsh(symmetric)[0] * np.eye(30), 2 * b)
-    assert is_symmetric(indefinite, 2 * b, 1e-14)
     assert not cholesky_factor(indefinite, 2 * b, 0.0, chol)
     assert cholesky_factor(indefinite, 2 * b, 0.02 * np.linalg.eigvalsh(symmetric)[0] + 1.0, chol)
+
+
+def _blocks(dense: np.ndarray, reach: int) -> np.ndarray:
+    """Block band storage (3×3 blocks, block half-bandwidth ``reach``) of ``dense``."""
+    n = dense.shape[0] // 3
+    out = np.zeros((n, 2 * reach + 1, 3, 3))
+    for i in range(n):
+        for j in range(max(0, i - reach), min(n, i + reach + 1)):
+            out[i, j - i + reach] = dense[3 * i : 3 * i + 3, 3 * j : 3 * j + 3]
+    return out
+
+
+@pytest.mark.parametrize("reach", [1, 2])
+def test_block_lu_solves_a_diagonally_heavy_block_system(reach: int) -> None:
+    rng = np.random.default_rng(20 + reach)
+    dense = _random_band(45, 3 * reach + 2, rng)
+    rows, cols = np.indices(dense.shape)
+    dense[np.abs(rows // 3 - cols // 3) > reach] = 0.0
+    dense += 6.0 * np.eye(45)
+    blocks = _blocks(dense, reach)
+    assert not block_is_symmetric(blocks, 1e-14)
+    inverses = np.empty((15, 3, 3))
+    assert block_lu_factor(blocks, inverses)
+    rhs = rng.normal(size=(15, 3))
+    x = rhs.copy()
+    block_lu_solve(blocks, inverses, x)
+    np.testing.assert_allclose(x.reshape(-1), np.linalg.solve(dense, rhs.reshape(-1)), atol=1e-10)
+
+
+def test_block_lu_reports_a_singular_diagonal_block() -> None:
+    dense = np.eye(6)
+    dense[1, 1] = 0.0
+    assert not block_lu_factor(_blocks(dense, 1), np.empty((2, 3, 3)))
+
+
+@pytest.mark.parametrize("reach", [1, 2])
+def test_block_cholesky_solves_the_symmetric_part(reach: int) -> None:
+    rng = np.random.default_rng(30 + reach)
+    general = _random_band(45, 3 * reach + 2, rng)
+    rows, cols = np.indices(general.shape)
+    general[np.abs(rows // 3 - cols // 3) > reach] = 0.0
+    spd = general + general.T + 30.0 * np.eye(45)
+    skew = np.triu(general, 1) - np.triu(general, 1).T
+    blocks = _blocks(spd + 0.1 * skew, reach)
+    chol = np.empty((15, reach + 1, 3, 3))
+    assert block_cholesky_factor(blocks, 0.0, chol)
+    rhs = rng.normal(size=(15, 3))
+    x = rhs.copy()
+    block_cholesky_solve(chol, x)
+    np.testing.assert_allclose(x.reshape(-1), np.linalg.solve(spd, rhs.reshape(-1)), atol=1e-10)
+    lowest = np.linalg.eigvalsh(spd)[0]
+    indefinite = _blocks(spd - 1.01 * lowest * np.eye(45), reach)
+    assert block_is_symmetric(indefinite, 1e-14)
+    assert not block_cholesky_factor(indefinite, 0.0, chol)
+    assert block_cholesky_factor(indefinite, 0.02 * lowest, chol)

@@ -56,15 +56,9 @@ def test_compiled_playback_is_exact() -> None:
     sim.set_scene(Scene.of_demonstration(demo))
     report = solve_equilibrium(sim)
     assert report.converged and report.iterations == 0
+    assert sim.kernel is not None and solve_fast.link_reach(sim.kernel.model) == 1
     assert np.max(np.abs(sim.state.p - sim.demonstration.poses[:, :3])) <= 1e-12
     assert np.max(quat_angle(sim.state.q, sim.demonstration.poses[:, 3:])) <= 1e-12
-
-
-def test_link_reach_is_the_furthest_particle_link() -> None:
-    receiver = np.array([0, 1, 2, 3, 0, 3], dtype=np.intp)
-    source = np.array([1, 0, 4, 1, 6, 7], dtype=np.intp)  # 6, 7: reference slots of n = 5
-    assert solve_fast.link_reach(5, receiver, source) == 2
-    assert solve_fast.link_reach(5, receiver[4:], source[4:]) == 1
 
 
 def _with_skip_links(links: Links, poses: np.ndarray) -> Links:
@@ -93,7 +87,7 @@ def test_links_that_reach_further_widen_the_band(monkeypatch: pytest.MonkeyPatch
     monkeypatch.setattr("shared.engine.simulation.build_links", build)
     scene = _scene(demo, "moved+start")
     solved = ParticleSimulation(demo)
-    assert solve_fast.link_reach(solved.links.n, solved.links.receiver, solved.links.source) == 2
+    assert solved.kernel is not None and solve_fast.link_reach(solved.kernel.model) == 2
     solved.set_scene(scene)
     report = solve_equilibrium(solved)
     assert report.converged and report.max_force < 1e-10 and report.max_torque < 1e-10
