@@ -28,6 +28,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from . import fast
 from .band import (
     block_cholesky_factor,
     block_cholesky_solve,
@@ -42,6 +43,7 @@ from .band import (
     lu_solve,
     storage_width,
 )
+from .examples import moved_target_scene, pick_and_place
 from .fast import (
     LinkModel,
     Poses,
@@ -55,6 +57,9 @@ from .fast import (
     _kernel_array,
     _log_scale,
 )
+from .links import build_links
+from .params import EngineParams
+from .potentials import Obstacles
 
 Array = NDArray[np.float64]
 
@@ -655,20 +660,26 @@ def available() -> bool:
     cache) on the first call by solving a small scene with an obstacle, its arguments built as a
     real solve builds them (so of the same types), so that a service's first real solve does
     neither. Logs a warning and returns False when it fails (the numpy solve is then used)."""
-    from .examples import moved_target_scene, pick_and_place  # they import the engine
-    from .model import Reference, Scene
-    from .simulation import ParticleSimulation
-
     try:
-        demo = pick_and_place(30)
-        sim = ParticleSimulation(demo)
-        kernel = sim.kernel
-        if kernel is None:
+        if not fast.available():
             return False
-        ball = Reference("ball", np.array([0.5, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
-        sim.set_scene(Scene.of(list(moved_target_scene(demo).references.values()), None, [ball]))
-        scene = kernel.scene(sim.slot_poses, sim.obstacles)
-        found = solve(kernel.model, scene, sim.state.p, sim.state.q, 50, 1e-10)
+        demo = pick_and_place(30)
+        params = EngineParams()
+        links = build_links(demo, params.d_max, params.start_link, params.d_start)
+        refs = moved_target_scene(demo).references
+        slots = links.slot_poses_demo.copy()
+        for k, ref in enumerate(demo.references):
+            slots[k] = refs[ref.id].pose
+        # A ball on the path: the obstacle code runs too.
+        obstacles = Obstacles(
+            positions=np.array([[0.5, -0.15, 0.36]]),
+            radii=np.array([0.03]),
+            candidate=np.ones((links.n, 1), dtype=np.bool_),
+        )
+        model = fast.link_model(links, params)
+        scene = tuple(fast.scene_arrays(slots, obstacles))
+        p, q = demo.poses[:, :3], demo.poses[:, 3:]
+        found = solve(model, scene, p, q, 50, 1e-10)
         if not all(np.all(np.isfinite(x)) for x in found[:4]):
             raise FloatingPointError("the compiled solve gave a non-finite result")
     except Exception as exc:
