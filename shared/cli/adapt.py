@@ -7,6 +7,7 @@ The result is a ``pbd.demonstration/1`` document with ``stats`` (docs/formats.md
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from shared.engine.adapt import Method, adapt
@@ -90,6 +91,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "Newton's method, in milliseconds (default: solve for the linear law, simulate for the "
         "paper's law, which only the simulation supports)",
     )
+    parser.add_argument(
+        "--timing",
+        action="store_true",
+        help="print the adaptation's own time on stderr (it is also the result's stats.seconds)",
+    )
 
 
 def _params(args: argparse.Namespace) -> EngineParams:
@@ -139,9 +145,10 @@ def _check_output(output: str) -> None:
         raise FormatError(output, "file", f"cannot write: no directory {str(parent)!r}")
 
 
-def _adapt(args: argparse.Namespace, demo: Demonstration, scene: Scene) -> AdaptationResult:
+def _adapt(
+    args: argparse.Namespace, demo: Demonstration, scene: Scene, method: Method
+) -> AdaptationResult:
     params = _params(args)
-    method: Method = args.method or ("solve" if params.law == "linear" else "simulate")
     try:
         return adapt(demo, scene, params, method=method)
     except UnknownReference as exc:
@@ -169,12 +176,20 @@ def run(args: argparse.Namespace) -> int:
         _check_output(args.output)
     for ref_id in missing:
         warn(f"{args.scene}: references: no {ref_id!r}; it keeps its demonstrated pose")
-    result = _adapt(args, demo, scene)
+    method: Method = args.method or ("solve" if _params(args).law == "linear" else "simulate")
+    result = _adapt(args, demo, scene, method)
     stats = result.stats
     if not stats.converged:
         warn(
             f"not converged after {stats.iterations} steps (energy {stats.energy:.3g} J, "
             f"residual {stats.residual:.3g}); the result is written anyway, try --max-steps"
+        )
+    if args.timing:
+        what = "Newton iterations" if method == "solve" else "RK4 steps"
+        print(
+            f"pbd: adapted {result.demonstration.n} samples by {method} in "
+            f"{stats.seconds * 1e3:.2f} ms ({stats.iterations} {what})",
+            file=sys.stderr,
         )
     text = dumps_result(result)
     emit(text, args.output)

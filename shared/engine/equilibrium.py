@@ -519,9 +519,10 @@ def solve_equilibrium(
         raise InvalidParameters(
             f"need max_iterations ≥ 1 and tol > 0, got {max_iterations!r} and {tol!r}"
         )
+    # Loading (or compiling) the compiled solve is the process's, not this solve's: before t0.
+    kernel = sim.kernel if sim.kernel is not None and solve_fast.available() else None
     t0 = time.perf_counter()
-    kernel = sim.kernel
-    if kernel is not None and solve_fast.available():
+    if kernel is not None:
         # Compiled end to end (:mod:`.solve_fast`): the same iterations in one call.
         found = solve_fast.solve(
             kernel.model,
