@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -76,3 +77,16 @@ def test_recording_commands_print_no_rerun_warnings(tmp_path: Path) -> None:
     loud = _pbd(*args, "-o", "loud", cwd=tmp_path, env={**env, "RUST_LOG": "warn"})
     assert loud.returncode == 0, loud.stderr
     assert "write_footer" in loud.stderr
+
+
+def test_pbd_adapt_timing_reports_the_solve(tmp_path: Path) -> None:
+    write_examples(tmp_path)
+    done = _pbd(
+        "adapt", "pick_place.json", "--scene", "pick_place_moved.json", "--timing", cwd=tmp_path
+    )
+    assert done.returncode == 0, done.stderr
+    seconds = loads_result(done.stdout).stats.seconds
+    line = done.stderr.strip()
+    pattern = r"pbd: adapted \d+ samples by solve in [0-9.]+ ms \(\d+ Newton iterations\)"
+    assert re.fullmatch(pattern, line), line
+    assert f"{seconds * 1e3:.2f} ms" in line
