@@ -80,11 +80,14 @@ from .links import SUCCESSOR
 from .pose import quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, quat_rotate
 from .potentials import Obstacles, obstacle_forces
 from .simulation import ParticleSimulation
+from .stiffness import bending_band
 
 Array = NDArray[np.float64]
 
 #: Half-bandwidth of the 3n×3n system: coordinate c of sample i couples with those of i ± 1.
 _BAND = 5
+#: … and with the bending terms, which couple sample i with i ± 2, for the positions.
+_BAND_BEND = 8
 #: Armijo constant of the line search on the squared residual.
 _ARMIJO = 1e-4
 #: Halvings of the step before the line search gives up.
@@ -152,48 +155,58 @@ def _inv_jacobian_right(r: Array) -> Array:
     return result
 
 
-def _band_from_blocks(diag: Array, upper: Array, lower: Array) -> Array:
-    """LAPACK band storage (11, 3n) of the block-tridiagonal matrix with 3×3 blocks ``diag``
-    (n, 3, 3), ``upper`` (n−1, 3, 3) at (i, i+1) and ``lower`` (n−1, 3, 3) at (i+1, i)."""
+def _band_from_blocks(
+    diag: Array, upper: Array, lower: Array, upper2: Array | None = None, lower2: Array | None = None
+) -> Array:
+    """LAPACK band storage of the block-banded matrix with 3×3 blocks ``diag`` (n, 3, 3),
+    ``upper`` (n−1, 3, 3) at (i, i+1), ``lower`` (n−1, 3, 3) at (i+1, i) and, if given,
+    ``upper2``/``lower2`` (n−2, 3, 3) at (i, i+2)/(i+2, i): (11, 3n) for a block-tridiagonal
+    matrix (5 sub- and super-diagonals), (17, 3n) for a block-pentadiagonal one (8)."""
     n = diag.shape[0]
-    ab = np.zeros((2 * _BAND + 1, 3 * n))
+    band = _BAND if upper2 is None else _BAND_BEND
+    ab = np.zeros((2 * band + 1, 3 * n))
     for a in range(3):
         for c in range(3):
-            # Element (3I + a, 3J + c) sits at ab[BAND + 3I + a − 3J − c, 3J + c].
-            ab[_BAND + a - c, c::3] = diag[:, a, c]
-            ab[_BAND + a - c - 3, 3 + c :: 3] = upper[:, a, c]
-            ab[_BAND + a - c + 3, c : 3 * (n - 1) : 3] = lower[:, a, c]
+            # Element (3I + a, 3J + c) sits at ab[band + 3I + a − 3J − c, 3J + c].
+            ab[band + a - c, c::3] = diag[:, a, c]
+            ab[band + a - c - 3, 3 + c :: 3] = upper[:, a, c]
+            ab[band + a - c + 3, c : 3 * (n - 1) : 3] = lower[:, a, c]
+            if upper2 is not None and lower2 is not None and n > 2:
+                ab[band + a - c - 6, 6 + c :: 3] = upper2[:, a, c]
+                ab[band + a - c + 6, c : 3 * (n - 2) : 3] = lower2[:, a, c]
     return ab
 
 
 def _symmetric_part(ab: Array) -> tuple[Array, float]:
-    """Upper band storage (6, 3n) of (M + Mᵀ)/2 for M in band storage ``ab``, and the largest
-    |M − Mᵀ| element."""
-    up = ab[: _BAND + 1].copy()
+    """Upper band storage (b+1, 3n) of (M + Mᵀ)/2 for M in band storage ``ab`` (2b+1 rows), and
+    the largest |M − Mᵀ| element."""
+    band = ab.shape[0] // 2
+    up = ab[: band + 1].copy()
     asym = 0.0
-    for k in range(1, _BAND + 1):
-        # Element (i, i+k) sits at ab[BAND − k, i+k], its mirror (i+k, i) at ab[BAND + k, i].
-        above = ab[_BAND - k, k:]
-        below = ab[_BAND + k, :-k]
+    for k in range(1, band + 1):
+        # Element (i, i+k) sits at ab[band − k, i+k], its mirror (i+k, i) at ab[band + k, i].
+        above = ab[band - k, k:]
+        below = ab[band + k, :-k]
         asym = max(asym, float(np.max(np.abs(above - below), initial=0.0)))
-        up[_BAND - k, k:] = 0.5 * (above + below)
+        up[band - k, k:] = 0.5 * (above + below)
     return up, asym
 
 
 def _solve_band(ab: Array, rhs: Array) -> Array:
-    """Solve the band system ``ab`` (LAPACK storage, 5 sub- and super-diagonals).
+    """Solve the band system ``ab`` (LAPACK storage, b sub- and super-diagonals, 2b+1 rows).
 
     A symmetric matrix is tried with Cholesky first (half the work of LU); an indefinite or
     non-symmetric one falls back to LU with partial pivoting.
     """
+    band = ab.shape[0] // 2
     up, asym = _symmetric_part(ab)
-    if asym <= 1e-14 * float(np.max(np.abs(ab[_BAND]), initial=1.0)):
+    if asym <= 1e-14 * float(np.max(np.abs(ab[band]), initial=1.0)):
         try:
             x: Array = solveh_banded(up, rhs, check_finite=False)
             return x
         except LinAlgError:
             pass
-    x = solve_banded((_BAND, _BAND), ab, rhs, check_finite=False)
+    x = solve_banded((band, band), ab, rhs, check_finite=False)
     return x
 
 
@@ -272,6 +285,14 @@ class _Problem:
         self.a_diag = np.bincount(recv, weights=gain, minlength=n)
         self.a_up = -np.bincount(recv[up], weights=gain[up], minlength=m)[:m]
         self.a_lo = -np.bincount(src[lo], weights=gain[lo], minlength=m)[:m]
+        # The bending terms: k_bend·D₂ᵀD₂ on the diagonal, the first and second off-diagonals.
+        self.k_bend = params.k_bend if n >= 3 else 0.0
+        self.bend = links.bend
+        bending = bending_band(n, self.k_bend)
+        self.a_diag = self.a_diag + bending[2]
+        self.a_up = self.a_up + bending[1, 1:]
+        self.a_lo = self.a_lo + bending[1, 1:]
+        self.a_up2 = bending[0, 2:]
         self.obstacles: Obstacles = sim.obstacles
         self.k_collision = params.k_collision
         self.shifted = params.collision_law == "shifted"
@@ -308,6 +329,12 @@ class _Problem:
         # At p = 0 a particle source's target is R_src·d_off, a slot's is its re-projection.
         const = src[:, :3] + quat_rotate(src[:, 3:], self.offset[:, :3])
         result: Array = self.scatter @ const
+        if self.k_bend != 0.0:
+            # k_bend·D₂ᵀ·(R(q_i)·δ_i): the bend targets, turned with the particles.
+            r = self.k_bend * quat_rotate(q[1:-1], self.bend[1:-1])
+            result[1:-1] -= r
+            result[:-2] += 0.5 * r
+            result[2:] += 0.5 * r
         return result
 
     def a_times(self, p: Array) -> Array:
@@ -315,6 +342,9 @@ class _Problem:
         result = self.a_diag[:, None] * p
         result[:-1] += self.a_up[:, None] * p[1:]
         result[1:] += self.a_lo[:, None] * p[:-1]
+        if self.k_bend != 0.0:
+            result[:-2] += self.a_up2[:, None] * p[2:]
+            result[2:] += self.a_up2[:, None] * p[:-2]
         return result
 
     def obstacle_force(self, p: Array) -> Array:
@@ -384,7 +414,10 @@ class _Problem:
             diag = diag - obstacle_jac
         upper = self.a_up[:, None, None] * eye
         lower = self.a_lo[:, None, None] * eye
-        return _band_from_blocks(diag, upper, lower)
+        if self.k_bend == 0.0:
+            return _band_from_blocks(diag, upper, lower)
+        upper2 = self.a_up2[:, None, None] * eye
+        return _band_from_blocks(diag, upper, lower, upper2, upper2)
 
 
 def _solve_rotations(
@@ -438,10 +471,11 @@ def _solve_positions(
         iterations += 1
         jac = prob.obstacle_jacobian(p)
         if jac is None:
-            # Links only: A is the same tridiagonal matrix for x, y and z.
-            band = np.zeros((2, prob.n))
-            band[0, 1:] = prob.a_up
-            band[1] = prob.a_diag
+            # Links only: A is the same band matrix for x, y and z (penta- with bending).
+            band = np.zeros((3, prob.n))
+            band[0, 2:] = prob.a_up2
+            band[1, 1:] = prob.a_up
+            band[2] = prob.a_diag
             step, definite = _shifted_cholesky_solve(band, F)
         else:
             up, _ = _symmetric_part(prob.position_hessian(jac))

@@ -128,6 +128,8 @@ class LinkModel(NamedTuple):
     paper_law: bool  # the paper's cubic law, else linear
     k_collision: float  # obstacle gain [N·m]
     shifted: bool  # obstacle force shifted to zero at 2R, else the printed k/d
+    bend: Array  # (n, 3) demonstrated second differences in the samples' frames [m]
+    k_bend: float  # bending gain [N/m], 0: no bending terms
 
 
 class SceneArrays(NamedTuple):
@@ -407,9 +409,58 @@ def _add_obstacle_forces(model: LinkModel, scene: SceneArrays, p: Array, F: Arra
 
 
 @_jit
+def _bend_force(model: LinkModel, at: Poses, c: int) -> tuple[float, float, float]:
+    """``k_bend·f(ℓ_c)`` of interior sample c, ``ℓ_c = (p_{c−1} + p_{c+1})/2 − p_c − R(q_c)·δ_c``
+    (:func:`.potentials.bend_errors`)."""
+    p, q, bend = at.p, at.q, model.bend
+    ax, ay, az, aw = q[c, 0], q[c, 1], q[c, 2], q[c, 3]
+    vx, vy, vz = bend[c, 0], bend[c, 1], bend[c, 2]
+    t1 = 2.0 * (ay * vz - az * vy)
+    t2 = 2.0 * (az * vx - ax * vz)
+    t3 = 2.0 * (ax * vy - ay * vx)
+    rx = (vx + aw * t1) + (ay * t3 - az * t2)
+    ry = (vy + aw * t2) + (az * t1 - ax * t3)
+    rz = (vz + aw * t3) + (ax * t2 - ay * t1)
+    lx = (0.5 * (p[c - 1, 0] + p[c + 1, 0]) - p[c, 0]) - rx
+    ly = (0.5 * (p[c - 1, 1] + p[c + 1, 1]) - p[c, 1]) - ry
+    lz = (0.5 * (p[c - 1, 2] + p[c + 1, 2]) - p[c, 2]) - rz
+    if model.paper_law:
+        m = (lx * lx + ly * ly) + lz * lz
+        lx, ly, lz = m * lx, m * ly, m * lz
+    k = model.k_bend
+    return k * lx, k * ly, k * lz
+
+
+@_jit
+def _add_bend_forces(model: LinkModel, at: Poses, F: Array) -> None:
+    """Add the bending forces to ``F``: ``F_i += f_i − ½·f_{i+1} − ½·f_{i−1}`` over the interior
+    terms that exist, in :func:`.potentials.bend_forces`' order, each sample's sum formed first."""
+    n = at.p.shape[0]
+    if model.k_bend == 0.0 or n < 3:
+        return
+    for i in range(n):
+        sx = 0.0
+        sy = 0.0
+        sz = 0.0
+        if 1 <= i <= n - 2:
+            fx, fy, fz = _bend_force(model, at, i)
+            sx, sy, sz = sx + fx, sy + fy, sz + fz
+        if i + 1 <= n - 2:
+            fx, fy, fz = _bend_force(model, at, i + 1)
+            sx, sy, sz = sx - 0.5 * fx, sy - 0.5 * fy, sz - 0.5 * fz
+        if i - 1 >= 1:
+            fx, fy, fz = _bend_force(model, at, i - 1)
+            sx, sy, sz = sx - 0.5 * fx, sy - 0.5 * fy, sz - 0.5 * fz
+        F[i, 0] = F[i, 0] + sx
+        F[i, 1] = F[i, 1] + sy
+        F[i, 2] = F[i, 2] + sz
+
+
+@_jit
 def _forces(model: LinkModel, scene: SceneArrays, at: Poses, out: Wrench) -> None:
-    """Conservative force and torque (no damping) at poses ``at``: links, then obstacles."""
+    """Conservative force and torque (no damping) at poses ``at``: links, bending, obstacles."""
     _link_forces(model, scene.slots, at, out)
+    _add_bend_forces(model, at, out.F)
     _add_obstacle_forces(model, scene, at.p, out.F)
 
 
@@ -632,7 +683,7 @@ StepResult = tuple[Step, float, float, float]
 def link_model(links: Links, params: EngineParams) -> LinkModel:
     """The kernels' model of ``links`` under ``params``."""
     return _link_model(links.n, links.receiver, links.source, links.offset, links.kind == SUCCESSOR,
-                       links.psi, params)  # fmt: skip
+                       links.psi, params, links.bend)  # fmt: skip
 
 
 def _link_model(
@@ -643,6 +694,7 @@ def _link_model(
     is_successor: NDArray[np.bool_],
     psi: Array,
     params: EngineParams,
+    bend: Array,
 ) -> LinkModel:
     """The links (see :class:`~.links.Links`) reordered once into per-receiver rows (CSR, links
     in increasing index within a row: the reference's summation order), the gains computed with
@@ -658,6 +710,8 @@ def _link_model(
         paper_law=params.law == "paper",
         k_collision=float(params.k_collision),
         shifted=params.collision_law == "shifted",
+        bend=_kernel_array(bend),
+        k_bend=float(params.k_bend),
     )
 
 
@@ -746,7 +800,8 @@ def _warm_up() -> None:
         params = EngineParams(law=law, k_collision=0.02)
         receiver, source = np.array([0, 1, 0], dtype=np.intp), np.array([1, 0, 2], dtype=np.intp)
         successor = np.array([True, True, False])
-        model = _link_model(2, receiver, source, offset, successor, np.ones(3), params)
+        model = _link_model(2, receiver, source, offset, successor, np.ones(3), params,
+                            np.zeros((2, 3)))  # fmt: skip
         out = Step.empty(2)
         norms = _rk4_step(
             tuple(model), tuple(scene), (p, q, zeros, zeros), (zeros, zeros), 0.01, 1.0,

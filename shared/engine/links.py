@@ -7,6 +7,11 @@ which (sample, reference) pairs may ever become one.
 
 Every link stores the demonstrated relative pose ``(t_j^D)⁻¹ t_i^D`` once, so that the re-projection
 ``t_i^j = t_j · (t_j^D)⁻¹ t_i^D`` (III-B) costs one pose composition per step.
+
+Beyond the paper (docs/algorithm.md, "Reach and curvature"): a reference's weight ψ is measured from
+the demonstration's closest approach to it (``psi_from="closest"``), and every interior sample keeps
+its demonstrated second difference, the *bend* ``δ_i = (p_{i−1} + p_{i+1})/2 − p_i``, stored in the
+sample's own demonstrated frame so that it turns with the particle.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from numpy.typing import NDArray
 
 from .errors import InvalidParameters
 from .model import Demonstration
-from .pose import relative_pose
+from .pose import quat_conj, quat_rotate, relative_pose
 
 Array = NDArray[np.float64]
 
@@ -52,6 +57,9 @@ class Links:
         obstacle_candidate: (n, m_refs) True where the demonstration reference may act on the
             sample as an obstacle: it is not linked to it, and the demonstration did not already
             pass within the obstacle distance of it.
+        bend: (n, 3) demonstrated bend of each sample in its own demonstrated frame,
+            ``R(q_i^D)ᵀ·((p_{i−1}^D + p_{i+1}^D)/2 − p_i^D)`` [m]; rows 0 and n − 1 (no two
+            neighbours) are zero and carry no bending term.
     """
 
     n: int
@@ -64,6 +72,7 @@ class Links:
     kind: NDArray[np.intp]
     psi: Array
     obstacle_candidate: NDArray[np.bool_]
+    bend: Array
 
     @property
     def start_slot(self) -> int | None:
@@ -88,12 +97,33 @@ def psi(distance: Array, d_max: float) -> Array:
     return result
 
 
+def demonstrated_bends(poses: Array) -> Array:
+    """(n, 3) second differences ``(p_{i−1} + p_{i+1})/2 − p_i`` of the positions of ``poses``
+    (n, 7) [m], each in its own sample's frame (``R(q_i)ᵀ·…``); zero at both ends."""
+    n = poses.shape[0]
+    bend = np.zeros((n, 3))
+    if n >= 3:
+        p = poses[:, :3]
+        world = 0.5 * (p[:-2] + p[2:]) - p[1:-1]
+        bend[1:-1] = quat_rotate(quat_conj(poses[1:-1, 3:]), world)
+    return bend
+
+
 def build_links(
-    demo: Demonstration, d_max: float | None, start_link: bool, d_start: float | None = None
+    demo: Demonstration,
+    d_max: float | None,
+    start_link: bool,
+    d_start: float | None = None,
+    psi_from: str = "closest",
 ) -> Links:
     """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`).
 
     The robot start pose, if ``start_link``, is linked over ``d_start`` [m] (None: ``d_max``).
+    ``psi_from="reference"`` measures a reference link's distance from the reference's origin, as
+    printed (III-B, III-C); ``"closest"`` from the demonstration's closest approach to it when that
+    is within d_max, so the samples where the tool works nearest to an object weigh ψ = 1 and the
+    link reaches d_max beyond them, however far from the object's marker the tool works (the
+    pushing tool stays 10 cm from the marker of the object it pushes).
     """
     d = default_d_max(demo) if d_max is None else float(d_max)
     if not d > 0.0:
@@ -110,10 +140,16 @@ def build_links(
     for k, ref in enumerate(demo.references):
         dist = np.linalg.norm(poses[:, :3] - ref.pose[:3], axis=1)
         dist_to_refs[:, k] = dist
-        linked = np.flatnonzero(dist < d)
+        # How far the link reaches is measured from where the tool comes nearest (III-C's range,
+        # derived from the demonstration), or from the marker as printed. A reference that the
+        # demonstration never comes within d_max of stays unlinked either way: the tool did not
+        # work near it.
+        nearest = float(np.min(dist))
+        reach = dist - nearest if psi_from == "closest" and nearest < d else dist
+        linked = np.flatnonzero(reach < d)
         samples.append(linked)
         slots.append(np.full(linked.size, k))
-        weights.append(psi(dist[linked], d))
+        weights.append(psi(reach[linked], d))
 
     if start_link:
         # The start pose is linked to the *leading* run of samples within d_start: a task that
@@ -161,4 +197,5 @@ def build_links(
         ),
         psi=np.concatenate((np.ones(2 * (n - 1)), ref_weight)),
         obstacle_candidate=np.logical_and(~linked, ~near_in_demo),
+        bend=demonstrated_bends(poses),
     )

@@ -21,6 +21,10 @@ COLLISION_LAWS: tuple[CollisionLaw, ...] = ("paper", "shifted")
 #: at n = 1,000, equal to rounding, falling back to numpy (with a warning) where numba fails.
 Kernel = Literal["numpy", "numba"]
 KERNELS: tuple[Kernel, ...] = ("numpy", "numba")
+#: Where a reference link's distance is measured from. ``reference``: the reference's origin, as
+#: printed (III-B); ``closest``: the demonstration's closest approach to the reference.
+PsiFrom = Literal["reference", "closest"]
+PSI_FROMS: tuple[PsiFrom, ...] = ("reference", "closest")
 
 
 @dataclass(frozen=True)
@@ -37,6 +41,13 @@ class EngineParams:
         k_shape_rot: gain of the successor links, torques [N·m/rad].
         k_ref: gain of the reference links before the weight ψ (paper: ∇ϕ_r).
         k_ref_rot: gain of the reference links for torques, before ψ.
+        k_bend: gain of the bending terms [N/m]: every interior sample is pulled towards the
+            midpoint of its two neighbours plus its demonstrated second difference, turned with
+            the particle, and its neighbours the opposite way (a discrete curvature energy
+            ``½·k_bend·|ℓ_i|²``, not in the paper; 0 switches it off). Measured on real
+            demonstrations (docs/algorithm.md, "Reach and curvature").
+        psi_from: where a reference link's distance (for d_max and ψ) is measured from: the
+            reference's origin as printed, or the demonstration's closest approach to it.
         k_collision: gain of the obstacle force, F_c = k·(p_i − p_o)/|p_i − p_o|² [N·m].
         collision_law: the obstacle force as printed or shifted to vanish at the link's end.
         damping: viscous drag s_VD [N·s/m] on both velocities (III-B); None: critical damping of
@@ -63,6 +74,8 @@ class EngineParams:
     k_shape_rot: float = 1.0
     k_ref: float = 1.0
     k_ref_rot: float = 1.0
+    k_bend: float = 1e5
+    psi_from: PsiFrom = "closest"
     k_collision: float = 0.02
     collision_law: CollisionLaw = "shifted"
     damping: float | None = None
@@ -84,13 +97,17 @@ class EngineParams:
                 f"collision_law must be one of {', '.join(COLLISION_LAWS)}, "
                 f"got {self.collision_law!r}"
             )
+        if self.psi_from not in PSI_FROMS:
+            raise InvalidParameters(
+                f"psi_from must be one of {', '.join(PSI_FROMS)}, got {self.psi_from!r}"
+            )
         if self.kernel not in KERNELS:
             raise InvalidParameters(
                 f"kernel must be one of {', '.join(KERNELS)}, got {self.kernel!r}"
             )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("law", "collision_law", "start_link", "kernel") or value is None:
+            if f.name in ("law", "collision_law", "start_link", "kernel", "psi_from") or value is None:
                 continue
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")

@@ -9,6 +9,12 @@ For a link that re-projects particle i to the target pose t_i^j = t_j · (t_j^D)
 Reference links carry the weight ψ (III-B). Obstacles push with ``k_c · (p_i − p_o)/|p_i − p_o|²``
 while closer than twice their bounding radius (III-B, III-C), optionally shifted to vanish at that
 distance. Damping is added by the integrator.
+
+Beyond the paper, the bending terms (docs/algorithm.md, "Reach and curvature"): every interior
+sample i keeps its demonstrated second difference, turned with the particle,
+``ℓ_i = (p_{i−1} + p_{i+1})/2 − p_i − R(q_i)·δ_i`` [m], with the energy ``½·k_bend·|ℓ_i|²``
+(linear law), so ``F_i += k_bend·ℓ_i`` and ``F_{i±1} −= ½·k_bend·ℓ_i``. Like the links' position
+errors they depend on orientations but give no torque: orientations relax on their own.
 """
 
 from __future__ import annotations
@@ -21,7 +27,7 @@ from scipy import sparse
 
 from .links import SUCCESSOR, Links
 from .params import EngineParams, ForceLaw
-from .pose import pose_compose, quat_conj, quat_log, quat_mul
+from .pose import pose_compose, quat_conj, quat_log, quat_mul, quat_rotate
 
 Array = NDArray[np.float64]
 
@@ -71,6 +77,7 @@ class LinkForces:
         cols = np.arange(links.receiver.size)
         self._scatter = sparse.csr_matrix((gain, (links.receiver, cols)), shape=shape)
         self._scatter_rot = sparse.csr_matrix((gain_rot, (links.receiver, cols)), shape=shape)
+        self.k_bend = params.k_bend
 
     def __call__(self, p: Array, q: Array, slot_poses: Array) -> tuple[Array, Array]:
         """Net force (n, 3) and torque (n, 3) on every sample for particle poses (p, q)."""
@@ -82,7 +89,27 @@ class LinkForces:
         r = quat_log(quat_mul(targets[:, 3:], quat_conj(q[receiver])))
         F: Array = self._scatter @ law(e, self.law)
         tau: Array = self._scatter_rot @ law(r, self.law)
+        if self.k_bend != 0.0 and p.shape[0] >= 3:
+            F = F + bend_forces(p, q, links.bend, self.k_bend, self.law)
         return F, tau
+
+
+def bend_errors(p: Array, q: Array, bend: Array) -> Array:
+    """``ℓ_i = (p_{i−1} + p_{i+1})/2 − p_i − R(q_i)·δ_i`` (n − 2, 3) [m] of the interior samples,
+    ``bend`` (n, 3) the demonstrated second differences in the samples' frames."""
+    result: Array = 0.5 * (p[:-2] + p[2:]) - p[1:-1] - quat_rotate(q[1:-1], bend[1:-1])
+    return result
+
+
+def bend_forces(p: Array, q: Array, bend: Array, k_bend: float, kind: ForceLaw) -> Array:
+    """Forces (n, 3) of the bending terms: ``−∇`` of ``Σ ½·k_bend·|ℓ_i|²`` (linear law), or of
+    ``Σ ¼·k_bend·|ℓ_i|⁴`` (the paper's cubic law, for consistency), for fixed orientations."""
+    f = k_bend * law(bend_errors(p, q, bend), kind)
+    result = np.zeros_like(p)
+    result[1:-1] += f
+    result[:-2] -= 0.5 * f
+    result[2:] -= 0.5 * f
+    return result
 
 
 def obstacle_forces(p: Array, obstacles: Obstacles, k_collision: float, shifted: bool) -> Array:

@@ -55,7 +55,11 @@ class ParticleSimulation:
         self.params = params or EngineParams()
         self.demonstration = remove_duplicates(demo, self.params.min_sample_distance)
         self.links: Links = build_links(
-            self.demonstration, self.params.d_max, self.params.start_link, self.params.d_start
+            self.demonstration,
+            self.params.d_max,
+            self.params.start_link,
+            self.params.d_start,
+            self.params.psi_from,
         )
         poses = self.demonstration.poses
         zeros = np.zeros((self.demonstration.n, 3))

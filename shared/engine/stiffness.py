@@ -6,8 +6,10 @@ With the linear law and the orientations held fixed, the net force on the positi
     A = k_shape · L + diag(k_ref · Σ_r ψ_ir),
 
 L the Laplacian of the successor chain (every sample is pulled by its two neighbours, III-C) and
-the reference links only on the diagonal (references do not move). A is symmetric tridiagonal, so
-its extreme eigenvalues cost O(n). The rotations obey the same structure with the rotational gains.
+the reference links only on the diagonal (references do not move). The bending terms add
+``k_bend·D₂ᵀD₂`` (D₂ the rows ``[½, −1, ½]`` of the second differences), so A is symmetric
+pentadiagonal, or tridiagonal without them; its extreme eigenvalues cost O(n). The rotations obey
+the tridiagonal structure with the rotational gains.
 
 - The slowest mode (λ_min) is why an explicit simulation of a long chain needs many steps; damping
   it critically, ``s_VD = 2·√λ_min``, gives the fastest decay every mode shares.
@@ -24,7 +26,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import eigvalsh_tridiagonal
+from numpy.typing import NDArray
+from scipy.linalg import eig_banded, eigvalsh_tridiagonal
 
 from .links import REFERENCE, Links
 from .params import EngineParams
@@ -58,6 +61,32 @@ def _extremes(n: int, k_chain: float, diag_extra: np.ndarray) -> tuple[float, fl
     return max(float(lo), 0.0), float(hi)
 
 
+def bending_band(n: int, k_bend: float) -> NDArray[np.float64]:
+    """Upper band storage (3, n) of ``k_bend·D₂ᵀD₂``, the Hessian of the bending energy
+    ``Σ ½·k_bend·|(u_{i−1} + u_{i+1})/2 − u_i|²`` over the interior samples, per coordinate:
+    rows are the second super-diagonal, the first, and the diagonal."""
+    band = np.zeros((3, n))
+    if n < 3 or k_bend == 0.0:
+        return band
+    centre = np.arange(1, n - 1)
+    np.add.at(band[2], centre, k_bend)
+    np.add.at(band[2], centre - 1, 0.25 * k_bend)
+    np.add.at(band[2], centre + 1, 0.25 * k_bend)
+    # (c − 1, c) and (c, c + 1): −½·k; (c − 1, c + 1): ¼·k. Upper storage puts (i, j) at column j.
+    np.add.at(band[1], centre, -0.5 * k_bend)
+    np.add.at(band[1], centre + 1, -0.5 * k_bend)
+    band[0, centre + 1] += 0.25 * k_bend
+    return band
+
+
+def _extremes_banded(band: NDArray[np.float64]) -> tuple[float, float]:
+    """Smallest (clipped at 0) and largest eigenvalue of a symmetric band matrix (upper storage)."""
+    n = band.shape[1]
+    lo = eig_banded(band, eigvals_only=True, select="i", select_range=(0, 0))[0]
+    hi = eig_banded(band, eigvals_only=True, select="i", select_range=(n - 1, n - 1))[0]
+    return max(float(lo), 0.0), float(hi)
+
+
 def spectrum(n: int, links: Links, params: EngineParams) -> Spectrum:
     """Extreme eigenvalues of the position and rotation stiffness matrices A (linear law)."""
     linear = params.law == "linear"
@@ -65,7 +94,15 @@ def spectrum(n: int, links: Links, params: EngineParams) -> Spectrum:
     rot_scale = 1.0 if linear else 3.0 * math.pi**2
     refs = links.kind == REFERENCE
     weight = np.bincount(links.receiver[refs], weights=links.psi[refs], minlength=n)
-    pos = _extremes(n, pos_scale * params.k_shape, pos_scale * params.k_ref * weight)
+    if params.k_bend != 0.0 and n >= 3:
+        band = bending_band(n, pos_scale * params.k_bend)
+        degree = np.full(n, 2.0)
+        degree[[0, -1]] = 1.0
+        band[2] += pos_scale * (params.k_shape * degree + params.k_ref * weight)
+        band[1, 1:] -= pos_scale * params.k_shape
+        pos = _extremes_banded(band)
+    else:
+        pos = _extremes(n, pos_scale * params.k_shape, pos_scale * params.k_ref * weight)
     rot = _extremes(n, rot_scale * params.k_shape_rot, rot_scale * params.k_ref_rot * weight)
     return Spectrum(pos_min=pos[0], pos_max=pos[1], rot_min=rot[0], rot_max=rot[1])
 
