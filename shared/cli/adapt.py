@@ -19,7 +19,7 @@ from shared.engine.errors import (
     UnknownReference,
 )
 from shared.engine.model import AdaptationResult, Demonstration, Scene
-from shared.engine.params import FORCE_LAWS, EngineParams
+from shared.engine.params import FORCE_LAWS, PSI_FROMS, EngineParams
 from shared.formats import (
     FormatError,
     dumps_result,
@@ -68,6 +68,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
         f"(default: {_DEFAULTS.d_start})",
     )
     parser.add_argument(
+        "--kbend",
+        type=non_negative_float,
+        metavar="K",
+        help="gain of the bending terms, second differences "
+        f"(default: {_DEFAULTS.k_bend:g}; 0: none)",
+    )
+    parser.add_argument(
+        "--psi-from",
+        choices=PSI_FROMS,
+        help=f"where a reference link's distance is measured from (default: {_DEFAULTS.psi_from})",
+    )
+    parser.add_argument(
         "--law",
         choices=FORCE_LAWS,
         help=f"force and torque law of the links (default: {_DEFAULTS.law})",
@@ -103,6 +115,8 @@ def _params(args: argparse.Namespace) -> EngineParams:
         return EngineParams.given(
             d_max=args.dmax,
             d_start=args.dstart,
+            k_bend=args.kbend,
+            psi_from=args.psi_from,
             law=args.law,
             max_steps=args.max_steps,
             eps=args.eps,

@@ -26,7 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from shared.engine.errors import InvalidParameters
-from shared.engine.params import EngineParams
+from shared.engine.params import PSI_FROMS, EngineParams
 from shared.evaluation.methods import (
     DEFAULT_ENGINE_METHOD,
     METHOD_NAMES,
@@ -40,7 +40,7 @@ from shared.evaluation.report import write_report
 
 from .console import UsageError, warn
 from .registry import Command
-from .values import positive_float, positive_int
+from .values import non_negative_float, positive_float, positive_int
 
 _VERSIONED = ("numpy", "scipy", "movement_primitives", "matplotlib")
 
@@ -80,6 +80,26 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
         type=positive_float,
         metavar="M",
         help="range [m] of the engine's link from the robot start to the first samples",
+    )
+    parser.add_argument(
+        "--kbend",
+        type=non_negative_float,
+        metavar="K",
+        help="gain of the engine's bending terms (second differences; 0: none)",
+    )
+    parser.add_argument(
+        "--psi-from",
+        choices=PSI_FROMS,
+        help="where the engine measures a reference link's distance from",
+    )
+    parser.add_argument(
+        "--psi-power",
+        type=positive_float,
+        metavar="P",
+        help="exponent of the engine's reference weights ψ",
+    )
+    parser.add_argument(
+        "--kref", type=positive_float, metavar="K", help="gain of the engine's reference links"
     )
     parser.add_argument(
         "--max-steps",
@@ -210,7 +230,15 @@ def _rail_items(args: argparse.Namespace) -> list[Item]:
 def _methods(args: argparse.Namespace) -> list[Method]:
     engine_method = args.engine_method
     try:
-        params = EngineParams.given(d_max=args.dmax, d_start=args.dstart, max_steps=args.max_steps)
+        params = EngineParams.given(
+            d_max=args.dmax,
+            d_start=args.dstart,
+            k_bend=args.kbend,
+            psi_from=args.psi_from,
+            psi_power=args.psi_power,
+            k_ref=args.kref,
+            max_steps=args.max_steps,
+        )
     except InvalidParameters as exc:
         raise UsageError(f"parameters: {exc}") from exc
     chosen = MethodOptions(engine_params=params, engine_method=engine_method, d_max=args.dmax)

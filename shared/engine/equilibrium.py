@@ -156,7 +156,11 @@ def _inv_jacobian_right(r: Array) -> Array:
 
 
 def _band_from_blocks(
-    diag: Array, upper: Array, lower: Array, upper2: Array | None = None, lower2: Array | None = None
+    diag: Array,
+    upper: Array,
+    lower: Array,
+    upper2: Array | None = None,
+    lower2: Array | None = None,
 ) -> Array:
     """LAPACK band storage of the block-banded matrix with 3×3 blocks ``diag`` (n, 3, 3),
     ``upper`` (n−1, 3, 3) at (i, i+1), ``lower`` (n−1, 3, 3) at (i+1, i) and, if given,
@@ -281,18 +285,18 @@ class _Problem:
         self.scatter_lo_rot = sparse.csr_matrix(
             (gain_rot[lo], (src[lo], cols[lo])), shape=(m, recv.size)
         )
-        # Position stiffness A (tridiagonal): diagonal Σw over the receiver's links, −w off it.
-        self.a_diag = np.bincount(recv, weights=gain, minlength=n)
-        self.a_up = -np.bincount(recv[up], weights=gain[up], minlength=m)[:m]
-        self.a_lo = -np.bincount(src[lo], weights=gain[lo], minlength=m)[:m]
-        # The bending terms: k_bend·D₂ᵀD₂ on the diagonal, the first and second off-diagonals.
+        # Position stiffness A: diagonal Σw over the receiver's links, −w off it (tridiagonal),
+        # plus the bending terms' k_bend·D₂ᵀD₂ on the diagonal, the first and second
+        # off-diagonals (pentadiagonal).
         self.k_bend = params.k_bend if n >= 3 else 0.0
         self.bend = links.bend
         bending = bending_band(n, self.k_bend)
-        self.a_diag = self.a_diag + bending[2]
-        self.a_up = self.a_up + bending[1, 1:]
-        self.a_lo = self.a_lo + bending[1, 1:]
-        self.a_up2 = bending[0, 2:]
+        self.a_diag: Array = np.bincount(recv, weights=gain, minlength=n) + bending[2]
+        self.a_up: Array = (
+            -np.bincount(recv[up], weights=gain[up], minlength=m)[:m] + bending[1, 1:]
+        )
+        self.a_lo: Array = -np.bincount(src[lo], weights=gain[lo], minlength=m)[:m] + bending[1, 1:]
+        self.a_up2: Array = bending[0, 2:]
         self.obstacles: Obstacles = sim.obstacles
         self.k_collision = params.k_collision
         self.shifted = params.collision_law == "shifted"

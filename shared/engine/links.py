@@ -114,7 +114,8 @@ def build_links(
     d_max: float | None,
     start_link: bool,
     d_start: float | None = None,
-    psi_from: str = "closest",
+    psi_from: str = "reference",
+    psi_power: float = 1.0,
 ) -> Links:
     """The links of ``demo`` with range ``d_max`` [m] (None: :func:`default_d_max`).
 
@@ -149,7 +150,7 @@ def build_links(
         linked = np.flatnonzero(reach < d)
         samples.append(linked)
         slots.append(np.full(linked.size, k))
-        weights.append(psi(reach[linked], d))
+        weights.append(psi(reach[linked], d) ** psi_power)
 
     if start_link:
         # The start pose is linked to the *leading* run of samples within d_start: a task that

@@ -27,6 +27,10 @@ PsiFrom = Literal["reference", "closest"]
 PSI_FROMS: tuple[PsiFrom, ...] = ("reference", "closest")
 
 
+#: The parameters that are not numbers (not range-checked).
+_NOT_NUMBERS = ("law", "collision_law", "start_link", "kernel", "psi_from")
+
+
 @dataclass(frozen=True)
 class EngineParams:
     """Stiffness, damping, integration and stopping parameters of the particle simulation.
@@ -44,10 +48,13 @@ class EngineParams:
         k_bend: gain of the bending terms [N/m]: every interior sample is pulled towards the
             midpoint of its two neighbours plus its demonstrated second difference, turned with
             the particle, and its neighbours the opposite way (a discrete curvature energy
-            ``½·k_bend·|ℓ_i|²``, not in the paper; 0 switches it off). Measured on real
-            demonstrations (docs/algorithm.md, "Reach and curvature").
+            ``½·k_bend·|ℓ_i|²``, not in the paper; 0, the default, switches it off). Measured on
+            real demonstrations in docs/algorithm.md, "Reach and curvature".
         psi_from: where a reference link's distance (for d_max and ψ) is measured from: the
             reference's origin as printed, or the demonstration's closest approach to it.
+        psi_power: exponent of the reference links' weight, ``ψ^psi_power`` (1: as printed):
+            with a large k_ref, a high power keeps the samples where the tool works nearest to
+            an object rigidly with it and lets the approach slide.
         k_collision: gain of the obstacle force, F_c = k·(p_i − p_o)/|p_i − p_o|² [N·m].
         collision_law: the obstacle force as printed or shifted to vanish at the link's end.
         damping: viscous drag s_VD [N·s/m] on both velocities (III-B); None: critical damping of
@@ -74,8 +81,9 @@ class EngineParams:
     k_shape_rot: float = 1.0
     k_ref: float = 1.0
     k_ref_rot: float = 1.0
-    k_bend: float = 1e5
-    psi_from: PsiFrom = "closest"
+    k_bend: float = 0.0
+    psi_from: PsiFrom = "reference"
+    psi_power: float = 1.0
     k_collision: float = 0.02
     collision_law: CollisionLaw = "shifted"
     damping: float | None = None
@@ -107,7 +115,7 @@ class EngineParams:
             )
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("law", "collision_law", "start_link", "kernel", "psi_from") or value is None:
+            if f.name in _NOT_NUMBERS or value is None:
                 continue
             if not isinstance(value, int | float) or not math.isfinite(value):
                 raise InvalidParameters(f"{f.name} must be a finite number, got {value!r}")

@@ -60,6 +60,7 @@ class ParticleSimulation:
             self.params.start_link,
             self.params.d_start,
             self.params.psi_from,
+            self.params.psi_power,
         )
         poses = self.demonstration.poses
         zeros = np.zeros((self.demonstration.n, 3))

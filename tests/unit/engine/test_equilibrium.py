@@ -184,12 +184,12 @@ def test_the_paper_law_and_unknown_methods_are_refused() -> None:
 
 
 def _dense(ab: np.ndarray) -> np.ndarray:
-    """The full matrix of LAPACK band storage with 5 sub- and super-diagonals."""
-    size = ab.shape[1]
+    """The full matrix of LAPACK band storage with b sub- and super-diagonals (2b + 1 rows)."""
+    size, band = ab.shape[1], ab.shape[0] // 2
     full = np.zeros((size, size))
     for i in range(size):
-        for j in range(max(0, i - 5), min(size, i + 6)):
-            full[i, j] = ab[5 + i - j, j]
+        for j in range(max(0, i - band), min(size, i + band + 1)):
+            full[i, j] = ab[band + i - j, j]
     return full
 
 
