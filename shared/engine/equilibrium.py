@@ -558,7 +558,10 @@ def solve_equilibrium(
             f"need max_iterations ≥ 1 and tol > 0, got {max_iterations!r} and {tol!r}"
         )
     # Loading (or compiling) the compiled solve is the process's, not this solve's: before t0.
-    kernel = sim.kernel if sim.kernel is not None and solve_fast.available() else None
+    # The compiled solve assembles the links' system only; the bending terms (k_bend > 0, a
+    # pentadiagonal position system) are solved by this module's reference implementation.
+    compiled = sim.params.k_bend == 0.0 and sim.kernel is not None
+    kernel = sim.kernel if compiled and solve_fast.available() else None
     t0 = time.perf_counter()
     if kernel is not None:
         # Compiled end to end (:mod:`.solve_fast`): the same iterations in one call.
