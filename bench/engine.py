@@ -8,10 +8,15 @@ measured for both kernels (``EngineParams.kernel``), interleaved so that both se
 
 from __future__ import annotations
 
+import itertools
+import json
+import subprocess
+import sys
 import time
 from typing import Any
 
 import numpy as np
+from scipy.linalg import solveh_banded
 
 from shared.engine import EngineParams, ParticleSimulation
 from shared.engine.equilibrium import solve_equilibrium
@@ -69,22 +74,49 @@ def run(budget_s: float = 120.0) -> list[dict[str, Any]]:
     return [converge(n, budget_s) for n in SIZES]
 
 
-def solve(n: int, repeats: int = 5) -> dict[str, Any]:
-    """The direct solver on the same move: median seconds over ``repeats`` fresh solves, and its
-    distance from a long RK4 run where that is affordable (n ≤ 1,000)."""
+#: Sizes of the solve section: to 100,000 samples, where the growth must still be linear.
+SOLVE_SIZES = (100, 1_000, 10_000, 100_000)
+
+
+def band_solve_s(n: int) -> float:
+    """Seconds of one ``scipy.linalg.solveh_banded`` of the position system's size: 3n
+    unknowns, 5 super-diagonals, 3 right-hand sides (the yardstick of the solver's target)."""
+    ab = np.zeros((6, 3 * n))
+    ab[-1] = 4.0
+    ab[-2] = -1.0
+    ab[0] = -0.5
+    rhs = np.ones((3 * n, 3))
+    t0 = time.perf_counter()
+    solveh_banded(ab, rhs, check_finite=False)
+    return time.perf_counter() - t0
+
+
+def solve(n: int, repeats: int = 15) -> dict[str, Any]:
+    """The direct solver on the same move, ``repeats`` solves from the demonstration, each
+    beside one band solve of the same size (interleaved: both see the same load).
+
+    On a shared machine a CPU-bound call of a millisecond is often preempted; the fastest of the
+    repeats is its cost without that, so the ratio is taken between the two minima (the medians
+    are given too)."""
     demo = pick_and_place(n)
     scene = moved_target_scene(demo)
-    times, report = [], None
-    for _ in range(repeats):
-        sim = ParticleSimulation(demo, EngineParams())
+    sim = ParticleSimulation(demo, EngineParams())
+    p0, q0 = sim.state.p.copy(), sim.state.q.copy()
+    times, bands, report = [], [], None
+    for _ in range(repeats if n <= 10_000 else 3):
+        sim.set_rest_state(p0.copy(), q0.copy())  # from the demonstration again
         sim.set_scene(scene)
         t0 = time.perf_counter()
         report = solve_equilibrium(sim)
         times.append(time.perf_counter() - t0)
+        bands.append(band_solve_s(n))
     assert report is not None
     return {
         "n": sim.demonstration.n,
-        "solve_ms": float(np.median(times)) * 1e3,
+        "solve_ms": float(np.min(times)) * 1e3,
+        "solve_ms_median": float(np.median(times)) * 1e3,
+        "band_solve_ms": float(np.min(bands)) * 1e3,
+        "ratio_to_band_solve": float(np.min(times) / np.min(bands)),
         "iterations": report.iterations,
         "converged": report.converged,
         "max_force": report.max_force,
@@ -92,6 +124,53 @@ def solve(n: int, repeats: int = 5) -> dict[str, Any]:
     }
 
 
+def growth_exponent(ns: list[float], seconds: list[float]) -> float:
+    """The exponent k of a least-squares fit seconds ∝ nᵏ (log-log)."""
+    slope, _ = np.polyfit(np.log(ns), np.log(seconds), 1)
+    return float(slope)
+
+
 def run_solve() -> list[dict[str, Any]]:
-    """One row per size in :data:`SIZES`."""
-    return [solve(n) for n in SIZES]
+    """One row per size in :data:`SOLVE_SIZES`, each with the growth exponent from the
+    previous size."""
+    rows = [solve(n) for n in SOLVE_SIZES]
+    for before, row in itertools.pairwise(rows):
+        row["exponent_from_previous"] = growth_exponent(
+            [before["n"], row["n"]], [before["solve_ms"], row["solve_ms"]]
+        )
+    return rows
+
+
+_FIRST_CALL = """
+import json, time
+t0 = time.perf_counter()
+from shared.engine import ParticleSimulation
+from shared.engine.equilibrium import solve_equilibrium
+from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.simulation import prepare_kernels
+from shared.engine.params import EngineParams
+t1 = time.perf_counter()
+prepare_kernels(EngineParams())
+t2 = time.perf_counter()
+demo = pick_and_place(1000)
+sim = ParticleSimulation(demo)
+sim.set_scene(moved_target_scene(demo))
+first = solve_equilibrium(sim).seconds
+sim = ParticleSimulation(demo)
+sim.set_scene(moved_target_scene(demo))
+second = solve_equilibrium(sim).seconds
+print(json.dumps({"import_s": t1 - t0, "load_kernels_s": t2 - t1, "first_solve_ms": first * 1e3,
+                  "second_solve_ms": second * 1e3}))
+"""
+
+
+def run_first_call(processes: int = 3) -> list[dict[str, Any]]:
+    """A fresh process per row (numba's disk cache filled, as ``make`` leaves it): imports,
+    loading the compiled kernels, then the first and the second solve at n = 1,000."""
+    rows = []
+    for k in range(processes):
+        done = subprocess.run(
+            [sys.executable, "-c", _FIRST_CALL], capture_output=True, text=True, check=True
+        )
+        rows.append({"process": k + 1, **json.loads(done.stdout.strip().splitlines()[-1])})
+    return rows

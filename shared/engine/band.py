@@ -26,11 +26,25 @@ from .fast import _jit
 
 Array = NDArray[np.float64]
 
+#: Magnitude below which a factor's or a solve's value is set to 0. A chain's solves decay
+#: geometrically along it (and the Jacobian of a resting chain has entries of 1e-80), so long
+#: chains reach subnormal numbers, whose arithmetic costs ~100× more (measured at n = 6,000: the
+#: block LU 25× slower than at n = 1,000, per sample). A value below 1e-150 has no meaning next to
+#: the O(1) gains and metres here, and the product of two values above it stays normal. Flushing
+#: by value keeps the processor's own (process-wide) FTZ/DAZ modes untouched.
+_TINY = 1e-100
+
 
 @_jit
 def storage_width(b: int) -> int:
     """Columns of the band storage of half-bandwidth ``b`` (room for LU's fill-in)."""
     return 3 * b + 1
+
+
+@_jit
+def _flushed(x: float) -> float:
+    """``x``, or 0 when |x| < :data:`_TINY`."""
+    return x if abs(x) >= _TINY else 0.0
 
 
 @_jit
@@ -63,11 +77,11 @@ def lu_factor(m: Array, b: int, pivots: NDArray[np.intp], lower: Array) -> bool:
         pivot = m[k, b]
         for i in range(k + 1, last + 1):
             f = m[i, k - i + b] / pivot
-            lower[k, i - k - 1] = f
+            lower[k, i - k - 1] = _flushed(f)
             m[i, k - i + b] = 0.0
             if f != 0.0:
                 for c in range(k + 1, right + 1):
-                    m[i, c - i + b] -= f * m[k, c - k + b]
+                    m[i, c - i + b] = _flushed(m[i, c - i + b] - (f * m[k, c - k + b]))
         for i in range(last - k, b):
             lower[k, i] = 0.0
     return True
@@ -89,14 +103,14 @@ def lu_solve(m: Array, b: int, pivots: NDArray[np.intp], lower: Array, rhs: Arra
             f = lower[k, i - k - 1]
             if f != 0.0:
                 for j in range(cols):
-                    rhs[i, j] -= f * rhs[k, j]
+                    rhs[i, j] = _flushed(rhs[i, j] - (f * rhs[k, j]))
     for k in range(n - 1, -1, -1):
         right = min(k + 2 * b, n - 1)
         for j in range(cols):
             s = rhs[k, j]
             for c in range(k + 1, right + 1):
                 s -= m[k, c - k + b] * rhs[c, j]
-            rhs[k, j] = s / m[k, b]
+            rhs[k, j] = _flushed(s / m[k, b])
 
 
 @_jit
@@ -120,26 +134,33 @@ def cholesky_factor(m: Array, b: int, shift: float, chol: Array) -> bool:
                     return False
                 chol[j, b] = np.sqrt(s)
             else:
-                chol[i, j - i + b] = s / chol[j, b]
+                chol[i, j - i + b] = _flushed(s / chol[j, b])
     return True
 
 
 @_jit
 def cholesky_solve(chol: Array, b: int, rhs: Array) -> None:
-    """Solve ``L·Lᵀ·x = rhs`` in place (rhs (N, k)) with the factor of :func:`cholesky_factor`."""
+    """Solve ``L·Lᵀ·x = rhs`` in place (rhs (N, k)) with the factor of :func:`cholesky_factor`.
+
+    The right-hand sides advance together, and each row multiplies by the reciprocal of its
+    pivot: a division (~15 cycles) would sit in the substitution's chain from row to row, the
+    reciprocal is computed off it (measured: 3× faster at N = 6,000 with 3 right-hand sides)."""
     n = chol.shape[0]
     cols = rhs.shape[1]
-    for j in range(cols):
-        for i in range(n):
+    for i in range(n):
+        scale = 1.0 / chol[i, b]
+        for j in range(cols):
             s = rhs[i, j]
             for k in range(max(0, i - b), i):
                 s -= chol[i, k - i + b] * rhs[k, j]
-            rhs[i, j] = s / chol[i, b]
-        for i in range(n - 1, -1, -1):
+            rhs[i, j] = _flushed(s * scale)
+    for i in range(n - 1, -1, -1):
+        scale = 1.0 / chol[i, b]
+        for j in range(cols):
             s = rhs[i, j]
             for r in range(i + 1, min(i + b, n - 1) + 1):
                 s -= chol[r, i - r + b] * rhs[r, j]
-            rhs[i, j] = s / chol[i, b]
+            rhs[i, j] = _flushed(s * scale)
 
 
 @_jit
@@ -200,7 +221,8 @@ def _subtract_product3(acc: Array, a: Array, b: Array) -> None:
     """``acc −= a·b`` for 3×3 blocks."""
     for r in range(3):
         for c in range(3):
-            acc[r, c] -= (a[r, 0] * b[0, c] + a[r, 1] * b[1, c]) + a[r, 2] * b[2, c]
+            product = (a[r, 0] * b[0, c] + a[r, 1] * b[1, c]) + a[r, 2] * b[2, c]
+            acc[r, c] = _flushed(acc[r, c] - product)
 
 
 @_jit
@@ -223,7 +245,7 @@ def block_lu_factor(blocks: Array, inverses: Array) -> bool:
             _matmul3(multiplier, inverses[k], scratch)
             for r in range(3):
                 for c in range(3):
-                    multiplier[r, c] = scratch[r, c]
+                    scratch[r, c] = multiplier[r, c] = _flushed(scratch[r, c])
             for j in range(k + 1, min(k + reach, n - 1) + 1):
                 _subtract_product3(blocks[i, j - i + reach], scratch, blocks[k, j - k + reach])
     return True
@@ -239,9 +261,8 @@ def block_lu_solve(blocks: Array, inverses: Array, rhs: Array) -> None:
         for k in range(max(0, i - reach), i):
             mult = blocks[i, k - i + reach]
             for r in range(3):
-                rhs[i, r] -= (mult[r, 0] * rhs[k, 0] + mult[r, 1] * rhs[k, 1]) + mult[r, 2] * rhs[
-                    k, 2
-                ]
+                product = (mult[r, 0] * rhs[k, 0] + mult[r, 1] * rhs[k, 1]) + mult[r, 2] * rhs[k, 2]
+                rhs[i, r] = _flushed(rhs[i, r] - product)
     for i in range(n - 1, -1, -1):
         for r in range(3):
             y[r] = rhs[i, r]
@@ -251,7 +272,7 @@ def block_lu_solve(blocks: Array, inverses: Array, rhs: Array) -> None:
                 y[r] -= (u[r, 0] * rhs[j, 0] + u[r, 1] * rhs[j, 1]) + u[r, 2] * rhs[j, 2]
         inv = inverses[i]
         for r in range(3):
-            rhs[i, r] = (inv[r, 0] * y[0] + inv[r, 1] * y[1]) + inv[r, 2] * y[2]
+            rhs[i, r] = _flushed((inv[r, 0] * y[0] + inv[r, 1] * y[1]) + inv[r, 2] * y[2])
 
 
 @_jit
@@ -291,7 +312,7 @@ def block_cholesky_factor(blocks: Array, shift: float, chol: Array) -> bool:
                         t = x[r, c]
                         for k in range(c):
                             t -= out[r, k] * out[c, k]
-                        out[r, c] = t / out[c, c]
+                        out[r, c] = _flushed(t / out[c, c])
                     for r in range(c):
                         out[r, c] = 0.0
             else:
@@ -302,7 +323,7 @@ def block_cholesky_factor(blocks: Array, shift: float, chol: Array) -> bool:
                         t = x[r, c]
                         for k in range(c):
                             t -= out[r, k] * ljj[c, k]
-                        out[r, c] = t / ljj[c, c]
+                        out[r, c] = _flushed(t / ljj[c, c])
     return True
 
 
@@ -315,24 +336,26 @@ def block_cholesky_solve(chol: Array, rhs: Array) -> None:
         for k in range(max(0, i - reach), i):
             lik = chol[i, k - i + reach]
             for r in range(3):
-                rhs[i, r] -= (lik[r, 0] * rhs[k, 0] + lik[r, 1] * rhs[k, 1]) + lik[r, 2] * rhs[k, 2]
+                product = (lik[r, 0] * rhs[k, 0] + lik[r, 1] * rhs[k, 1]) + lik[r, 2] * rhs[k, 2]
+                rhs[i, r] = _flushed(rhs[i, r] - product)
         lii = chol[i, reach]
         for r in range(3):
             t = rhs[i, r]
             for k in range(r):
                 t -= lii[r, k] * rhs[i, k]
-            rhs[i, r] = t / lii[r, r]
+            rhs[i, r] = _flushed(t * (1.0 / lii[r, r]))  # off the chain: see cholesky_solve
     for i in range(n - 1, -1, -1):
         for j in range(i + 1, min(i + reach, n - 1) + 1):
             lji = chol[j, i - j + reach]
             for r in range(3):
-                rhs[i, r] -= (lji[0, r] * rhs[j, 0] + lji[1, r] * rhs[j, 1]) + lji[2, r] * rhs[j, 2]
+                product = (lji[0, r] * rhs[j, 0] + lji[1, r] * rhs[j, 1]) + lji[2, r] * rhs[j, 2]
+                rhs[i, r] = _flushed(rhs[i, r] - product)
         lii = chol[i, reach]
         for r in range(2, -1, -1):
             t = rhs[i, r]
             for k in range(r + 1, 3):
                 t -= lii[k, r] * rhs[i, k]
-            rhs[i, r] = t / lii[r, r]
+            rhs[i, r] = _flushed(t * (1.0 / lii[r, r]))  # off the chain: see cholesky_solve
 
 
 @_jit
