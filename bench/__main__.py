@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -14,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import cold_start, defaults, engine, latency, recording, security, versus
+from bench import cold_start, defaults, engine, latency, recording, scale, security, targets, versus
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -27,6 +28,14 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "solve": (
         "direct equilibrium solver (Newton, O(n) per iteration) on the same move",
         lambda a: engine.run_solve(),
+    ),
+    "solve_first_call": (
+        "a fresh process per row (disk cache filled): load the kernels, then two solves",
+        lambda a: engine.run_first_call(),
+    ),
+    "scale": (
+        "long demonstrations (100 Hz) and a crowded scene through the direct solver",
+        lambda a: scale.run(),
     ),
     "latency": (
         "scene update → converged trajectory over Zenoh (n = 1,000), then 30 Hz updates",
@@ -95,15 +104,27 @@ def main(argv: list[str] | None = None) -> int:
         "machine": platform.machine(),
         "processor": platform.processor(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        # Figures from a shared machine are only comparable as ratios within one run.
+        "load_average": list(os.getloadavg()),
+        "cpus": os.cpu_count(),
     }
+    verdicts: list[dict[str, Any]] = []
     for name in args.only or list(SECTIONS):
         title, run = SECTIONS[name]
         print(f"\n## {name}: {title}\n", flush=True)
         rows = run(args)
         print(table(rows), flush=True)
+        checked = targets.evaluate(name, rows)
+        if checked:
+            print(f"\ntargets of {name}:\n\n{table(checked)}", flush=True)
+            verdicts.extend(checked)
         path = args.out / f"{name}.json"
         path.write_text(json.dumps({"machine": machine, "rows": rows}, indent=2) + "\n")
         print(f"\n(written to {path})", file=sys.stderr)
+    if verdicts:
+        print(f"\n## targets\n\n{table(verdicts)}", flush=True)
+        path = args.out / "targets.json"
+        path.write_text(json.dumps({"machine": machine, "rows": verdicts}, indent=2) + "\n")
     return 0
 
 

@@ -153,20 +153,21 @@ t1 = time.perf_counter()
 prepare_kernels(EngineParams())
 t2 = time.perf_counter()
 demo = pick_and_place(1000)
-sim = ParticleSimulation(demo)
-sim.set_scene(moved_target_scene(demo))
-first = solve_equilibrium(sim).seconds
-sim = ParticleSimulation(demo)
-sim.set_scene(moved_target_scene(demo))
-second = solve_equilibrium(sim).seconds
-print(json.dumps({"import_s": t1 - t0, "load_kernels_s": t2 - t1, "first_solve_ms": first * 1e3,
-                  "second_solve_ms": second * 1e3}))
+scene = moved_target_scene(demo)
+later = []
+for k in range(6):
+    sim = ParticleSimulation(demo)
+    sim.set_scene(scene)
+    later.append(solve_equilibrium(sim).seconds * 1e3)
+print(json.dumps({"import_s": t1 - t0, "load_kernels_s": t2 - t1, "first_solve_ms": later[0],
+                  "best_later_solve_ms": min(later[1:])}))
 """
 
 
 def run_first_call(processes: int = 3) -> list[dict[str, Any]]:
     """A fresh process per row (numba's disk cache filled, as ``make`` leaves it): imports,
-    loading the compiled kernels, then the first and the second solve at n = 1,000."""
+    loading the compiled kernels, then the first solve at n = 1,000 and the fastest of five more
+    (a single solve on a loaded machine may be preempted: the fastest is its own cost)."""
     rows = []
     for k in range(processes):
         done = subprocess.run(

@@ -12,6 +12,7 @@ import json
 import time
 from typing import Any
 
+import cv2
 import numpy as np
 
 from shared.engine.pose import quat_angle
@@ -47,6 +48,23 @@ def _median_s(pipeline: PerceptionPipeline, frames: list[Frame], repeats: int) -
     return float(np.median(times))
 
 
+def _detect_markers_median_s(frames: list[Frame], repeats: int) -> float:
+    """Median wall time [s] of OpenCV's ``detectMarkers`` alone (default parameters, the
+    pipeline's dictionary) on the greyscale of each frame: the yardstick of the pipeline's cost."""
+    detector = cv2.aruco.ArucoDetector(
+        aruco_dictionary(DetectorConfig().dictionary), cv2.aruco.DetectorParameters()
+    )
+    grays = [
+        f.image if f.image.ndim == 2 else cv2.cvtColor(f.image, cv2.COLOR_BGR2GRAY) for f in frames
+    ]
+    times = []
+    for k in range(repeats * len(grays)):
+        start = time.perf_counter()
+        detector.detectMarkers(grays[k % len(grays)])
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))
+
+
 def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
     """Time the pipeline; returns ``{"name", "fps", "median_ms", "markers_found", …}``."""
     camera = CameraModel.pinhole(1280, 720, 900.0)
@@ -58,6 +76,7 @@ def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
     pipeline = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera))
     seen = sum(r.seen for r in pipeline.process(rendered[0]).references)
     median = _median_s(pipeline, rendered, repeats)
+    detect_alone = _detect_markers_median_s(rendered, repeats)
     no_fit = DetectorConfig(edge_fit=False)
     plain = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera, no_fit))
     median_plain = _median_s(plain, rendered, repeats)
@@ -69,6 +88,8 @@ def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
         "median_ms": round(1000.0 * median, 2),
         "fps": round(1.0 / median, 1),
         "median_ms_without_edge_fit": round(1000.0 * median_plain, 2),
+        "detect_markers_ms": round(1000.0 * detect_alone, 2),
+        "ratio_to_detect_markers": round(median / detect_alone, 2),
     }
 
 
