@@ -55,13 +55,15 @@ force is weak against the links and the simulation itself passes through an obst
 (measured: ten scenes with a ball on, or between, the demonstrated and the adapted path; all
 agree with RK4 to < 1 µm).
 
-Cost. One iteration is a few vectorised passes over the links plus one band solve
-(``scipy.linalg.solve_banded``/``solveh_banded``, 5 sub- and super-diagonals), O(n); LAPACK's band
-solver is 15–25× faster than a block Thomas algorithm written in Python. Measured on
-``pick_and_place`` with the target moved 15 cm and turned 90°: 2 iterations, ≈ 2 ms for n = 100,
-≈ 10 ms for n = 1,000, ≈ 0.1 s for n = 10,000 (the RK4 simulation: ≈ 300 steps, ≈ 1 s for
-n = 100; ≈ 2,900 steps, ≈ 35 s for n = 1,000). Obstacles that touch the adapted path take more
-iterations (measured 9–36), as the active set and the 1/d curvature change from step to step.
+Cost. One iteration is a few passes over the links plus one band solve, O(n). This module is
+the NumPy reference (``EngineParams(kernel="numpy")``, and the fallback where numba is unusable):
+scipy's band solvers, sparse scatter matrices, some forty temporary arrays per iteration, ~28 ms
+at n = 100 and ~78 ms at n = 1,000 on a loaded 2-core machine. :func:`solve_equilibrium` runs the
+same iterations compiled in one call (:mod:`.solve_fast`) whenever the compiled RK4 kernel is in
+use: ~0.3 ms at n = 100 and ~1.3 ms at n = 1,000 on the same machine, 1.5–1.6× one LAPACK band
+solve of the position system's size (docs/performance.md). Obstacles that touch the adapted
+path take more iterations (measured 9–36), as the active set and the 1/d curvature change from
+step to step.
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import json
 import time
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import Any, TypeVar
 
 import cv2
 import numpy as np
@@ -26,6 +27,8 @@ from .render import Plane, marker_plane, render
 from .sources import Frame
 from .synthetic import SyntheticCamera
 
+T = TypeVar("T")
+
 
 def bench_scene(markers: int = 5, size: float = 0.05) -> tuple[list[Plane], ReferenceMap]:
     """``markers`` markers of edge ``size`` [m] in a row on the table, and their map."""
@@ -38,12 +41,12 @@ def bench_scene(markers: int = 5, size: float = 0.05) -> tuple[list[Plane], Refe
     return planes, ReferenceMap(specs)
 
 
-def _median_s(pipeline: PerceptionPipeline, frames: list[Frame], repeats: int) -> float:
-    """Median wall time [s] of one ``process`` call over ``repeats`` passes over ``frames``."""
+def _median_s(call: Callable[[T], object], items: Sequence[T], repeats: int) -> float:
+    """Median wall time [s] of one ``call`` over ``repeats`` passes over ``items``."""
     times = []
-    for k in range(repeats * len(frames)):
+    for k in range(repeats * len(items)):
         start = time.perf_counter()
-        pipeline.process(frames[k % len(frames)])
+        call(items[k % len(items)])
         times.append(time.perf_counter() - start)
     return float(np.median(times))
 
@@ -57,12 +60,7 @@ def _detect_markers_median_s(frames: list[Frame], repeats: int) -> float:
     grays = [
         f.image if f.image.ndim == 2 else cv2.cvtColor(f.image, cv2.COLOR_BGR2GRAY) for f in frames
     ]
-    times = []
-    for k in range(repeats * len(grays)):
-        start = time.perf_counter()
-        detector.detectMarkers(grays[k % len(grays)])
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+    return _median_s(detector.detectMarkers, grays, repeats)
 
 
 def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
@@ -75,11 +73,11 @@ def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
         rendered: list[Frame] = list(source)
     pipeline = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera))
     seen = sum(r.seen for r in pipeline.process(rendered[0]).references)
-    median = _median_s(pipeline, rendered, repeats)
+    median = _median_s(pipeline.process, rendered, repeats)
     detect_alone = _detect_markers_median_s(rendered, repeats)
     no_fit = DetectorConfig(edge_fit=False)
     plain = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera, no_fit))
-    median_plain = _median_s(plain, rendered, repeats)
+    median_plain = _median_s(plain.process, rendered, repeats)
     return {
         "name": "perception",
         "frame": "1280x720, 5 markers of 5 cm at ~0.6 m",

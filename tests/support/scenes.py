@@ -11,7 +11,8 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from shared.contract.messages import ReferenceEntry, SceneUpdate
-from shared.engine.model import Demonstration
+from shared.engine.examples import moved_target_scene
+from shared.engine.model import Demonstration, Reference, Scene
 from shared.engine.pose import pose_compose, relative_pose
 from shared.formats import read_demonstration
 
@@ -48,3 +49,26 @@ def target_error(
     assert poses.shape == demo.poses.shape
     want = pose_compose(ref_now, relative_pose(ref.pose, demo.poses[near]))
     return float(np.max(np.linalg.norm(poses[near, :3] - want[:, :3], axis=1)))
+
+
+#: The direct solver's test scenes (:func:`solver_scene`).
+SOLVER_SCENES = ("moved", "moved+start", "moved+obstacle")
+
+
+def solver_scene(demo: Demonstration, kind: str) -> Scene:
+    """The target of :func:`~shared.engine.examples.pick_and_place` moved 15 cm and turned 90°;
+    with "moved+start" also a new, tilted robot start (its orientation turns about a
+    non-vertical axis, so the rotations no longer commute), with "moved+obstacle" a ball on the
+    demonstrated path that still touches the adapted one."""
+    moved = moved_target_scene(demo, 0.15, 90.0)
+    refs = list(moved.references.values())
+    if kind == "moved":
+        return moved
+    if kind == "moved+start":
+        start = demo.poses[0].copy()
+        start[:3] += [0.05, -0.05, 0.03]
+        tilt = Rotation.from_euler("xy", [30.0, 20.0], degrees=True)
+        start[3:] = (tilt * Rotation.from_quat(start[3:])).as_quat()
+        return Scene.of(refs, start)
+    ball = Reference("ball", np.array([0.50, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
+    return Scene.of(refs, demo.poses[0], obstacles=[ball])

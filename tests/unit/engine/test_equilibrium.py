@@ -6,6 +6,8 @@ from functools import cache
 
 import numpy as np
 import pytest
+from scenes import SOLVER_SCENES as SCENES
+from scenes import solver_scene
 from scipy.spatial.transform import Rotation
 
 from shared.engine import (
@@ -23,14 +25,13 @@ from shared.engine.equilibrium import (
     _Problem,
     solve_equilibrium,
 )
-from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.examples import pick_and_place
 from shared.engine.integrator import State
 from shared.engine.model import Demonstration
 from shared.engine.pose import pose_compose, quat_angle, quat_exp, quat_mul
 
 #: The RK4 reference: run until the distance to equilibrium is below 10 nm.
 REFERENCE_PARAMS = EngineParams(tol=1e-8, eps=1e-16, max_steps=200_000)
-SCENES = ("moved", "moved+start", "moved+obstacle")
 
 
 @cache
@@ -38,30 +39,12 @@ def _demo(n: int) -> Demonstration:
     return pick_and_place(n)
 
 
-def _scene(demo: Demonstration, kind: str) -> Scene:
-    """The target moved 15 cm and turned 90°; optionally a new, tilted robot start (its
-    orientation turns about a non-vertical axis, so the rotations no longer commute), or a ball
-    on the demonstrated path that still touches the adapted one."""
-    moved = moved_target_scene(demo, 0.15, 90.0)
-    refs = list(moved.references.values())
-    if kind == "moved":
-        return moved
-    if kind == "moved+start":
-        start = demo.poses[0].copy()
-        start[:3] += [0.05, -0.05, 0.03]
-        tilt = Rotation.from_euler("xy", [30.0, 20.0], degrees=True)
-        start[3:] = (tilt * Rotation.from_quat(start[3:])).as_quat()
-        return Scene.of(refs, start)
-    ball = Reference("ball", np.array([0.50, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
-    return Scene.of(refs, demo.poses[0], obstacles=[ball])
-
-
 @cache
 def _rk4(n: int, kind: str) -> tuple[np.ndarray, np.ndarray]:
     """Equilibrium poses of the RK4 simulation run to a tight tolerance (cached: the slow part)."""
     demo = _demo(n)
     sim = ParticleSimulation(demo, REFERENCE_PARAMS)
-    sim.set_scene(_scene(demo, kind))
+    sim.set_scene(solver_scene(demo, kind))
     assert sim.run(), "the RK4 reference did not converge"
     return sim.state.p.copy(), sim.state.q.copy()
 
@@ -69,7 +52,7 @@ def _rk4(n: int, kind: str) -> tuple[np.ndarray, np.ndarray]:
 def _solved(n: int, kind: str) -> tuple[ParticleSimulation, SolveReport]:
     demo = _demo(n)
     sim = ParticleSimulation(demo)
-    sim.set_scene(_scene(demo, kind))
+    sim.set_scene(solver_scene(demo, kind))
     return sim, solve_equilibrium(sim)
 
 
@@ -90,7 +73,7 @@ def test_solve_finds_the_rk4_rest_state(n: int, kind: str) -> None:
 def test_the_simulation_rests_where_the_solve_left_it(kind: str) -> None:
     demo = _demo(100)
     sim = ParticleSimulation(demo)
-    sim.set_scene(_scene(demo, kind))
+    sim.set_scene(solver_scene(demo, kind))
     # Some simulation first: the solve starts from a moving state, with cached accelerations.
     sim.run(max_steps=3)
     assert np.any(sim.state.v != 0.0)
@@ -141,7 +124,7 @@ def test_a_rigidly_moved_scene_moves_the_trajectory_rigidly() -> None:
 
 def test_adapt_solve_reports_newton_iterations_and_no_energy() -> None:
     demo = _demo(100)
-    scene = _scene(demo, "moved+start")
+    scene = solver_scene(demo, "moved+start")
     result = adapt(demo, scene, method="solve")
     sim, report = _solved(100, "moved+start")
     assert result.stats.converged
@@ -154,9 +137,9 @@ def test_adapt_solve_reports_newton_iterations_and_no_energy() -> None:
 def test_solve_continues_online_after_a_second_scene_change() -> None:
     demo = _demo(100)
     sim = ParticleSimulation(demo)
-    sim.set_scene(_scene(demo, "moved"))
+    sim.set_scene(solver_scene(demo, "moved"))
     assert solve_equilibrium(sim).converged
-    sim.set_scene(_scene(demo, "moved+start"))
+    sim.set_scene(solver_scene(demo, "moved+start"))
     report = solve_equilibrium(sim)
     fresh, _ = _solved(100, "moved+start")
     assert report.converged
@@ -167,7 +150,7 @@ def test_solve_continues_online_after_a_second_scene_change() -> None:
 def test_a_too_small_budget_is_reported_as_not_converged() -> None:
     demo = _demo(100)
     sim = ParticleSimulation(demo)
-    sim.set_scene(_scene(demo, "moved+obstacle"))
+    sim.set_scene(solver_scene(demo, "moved+obstacle"))
     report = solve_equilibrium(sim, max_iterations=1)
     assert not report.converged
     assert max(report.max_force, report.max_torque) > 1e-10
@@ -176,11 +159,11 @@ def test_a_too_small_budget_is_reported_as_not_converged() -> None:
 def test_the_paper_law_and_unknown_methods_are_refused() -> None:
     demo = _demo(100)
     sim = ParticleSimulation(demo, EngineParams(law="paper"))
-    sim.set_scene(_scene(demo, "moved"))
+    sim.set_scene(solver_scene(demo, "moved"))
     with pytest.raises(InvalidParameters, match="linear"):
         solve_equilibrium(sim)
     with pytest.raises(InvalidParameters, match="method"):
-        adapt(demo, _scene(demo, "moved"), method="relax")  # type: ignore[arg-type]
+        adapt(demo, solver_scene(demo, "moved"), method="relax")  # type: ignore[arg-type]
 
 
 def _dense(ab: np.ndarray) -> np.ndarray:
@@ -200,7 +183,7 @@ def test_newton_matrices_are_the_derivatives_of_torque_and_force() -> None:
     ball = Reference(
         "ball", np.concatenate((demo.poses[3, :3] + [0.0, 0.0, 0.02], [0, 0, 0, 1])), 0.03
     )
-    moved = _scene(demo, "moved+start")
+    moved = solver_scene(demo, "moved+start")
     sim = ParticleSimulation(demo)
     sim.set_scene(Scene.of(list(moved.references.values()), moved.robot_start, [ball]))
     prob = _Problem(sim)

@@ -7,32 +7,17 @@ from typing import Any
 
 import numpy as np
 import pytest
-from scipy.spatial.transform import Rotation
+from scenes import SOLVER_SCENES, solver_scene
 
-from shared.engine import EngineParams, ParticleSimulation, Reference, Scene, solve_fast
+from shared.engine import EngineParams, ParticleSimulation, Scene, solve_fast
 from shared.engine.equilibrium import solve_equilibrium
-from shared.engine.examples import moved_target_scene, pick_and_place
+from shared.engine.examples import pick_and_place
 from shared.engine.links import SUCCESSOR, Links, build_links
 from shared.engine.model import Demonstration
 from shared.engine.pose import quat_angle, relative_pose
 
 
-def _scene(demo: Demonstration, kind: str) -> Scene:
-    moved = moved_target_scene(demo, 0.15, 90.0)
-    refs = list(moved.references.values())
-    if kind == "moved":
-        return moved
-    if kind == "moved+start":
-        start = demo.poses[0].copy()
-        start[:3] += [0.05, -0.05, 0.03]
-        tilt = Rotation.from_euler("xy", [30.0, 20.0], degrees=True)
-        start[3:] = (tilt * Rotation.from_quat(start[3:])).as_quat()
-        return Scene.of(refs, start)
-    ball = Reference("ball", np.array([0.50, -0.15, 0.36, 0.0, 0.0, 0.0, 1.0]), 0.03)
-    return Scene.of(refs, demo.poses[0], obstacles=[ball])
-
-
-@pytest.mark.parametrize("kind", ["moved", "moved+start", "moved+obstacle"])
+@pytest.mark.parametrize("kind", SOLVER_SCENES)
 def test_compiled_and_numpy_solves_agree(kind: str) -> None:
     assert solve_fast.available()
     demo = pick_and_place(200)
@@ -40,7 +25,7 @@ def test_compiled_and_numpy_solves_agree(kind: str) -> None:
     for kernel in ("numba", "numpy"):
         sim = ParticleSimulation(demo, EngineParams(kernel=kernel))
         assert (sim.kernel is not None) == (kernel == "numba")
-        sim.set_scene(_scene(demo, kind))
+        sim.set_scene(solver_scene(demo, kind))
         results[kernel] = (solve_equilibrium(sim), sim.state.p.copy(), sim.state.q.copy())
     (fast, p_fast, q_fast), (ref, p_ref, q_ref) = results["numba"], results["numpy"]
     assert fast.converged and ref.converged
@@ -85,7 +70,7 @@ def test_links_that_reach_further_widen_the_band(monkeypatch: pytest.MonkeyPatch
         return _with_skip_links(build_links(d, *args), d.poses)
 
     monkeypatch.setattr("shared.engine.simulation.build_links", build)
-    scene = _scene(demo, "moved+start")
+    scene = solver_scene(demo, "moved+start")
     solved = ParticleSimulation(demo)
     assert solved.kernel is not None and solve_fast.link_reach(solved.kernel.model) == 2
     solved.set_scene(scene)
