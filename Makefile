@@ -13,7 +13,8 @@ STAMP := $(VENV)/.installed
 # a unit worker's start-up).
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: help venv test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs
+.PHONY: help venv test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs \
+	shots shots-deps render pictures
 
 help: ## List the targets
 	@grep -hE '^[a-zA-Z_-]+:.*?## ' $(MAKEFILE_LIST) | \
@@ -77,6 +78,21 @@ down: $(STAMP) ## Stop a `make up` running in the background (pid in recordings/
 
 replay: $(STAMP) ## Open a recorded run in the Rerun viewer (RUN=<run-id>; default: the newest)
 	@$(BIN)/python -m services.launcher.replay $(if $(RUN),--run $(RUN))
+
+# The headless viewer renders through Vulkan: on a machine without a GPU, Mesa's software driver.
+shots-deps: ## Install what make shots and make render need (root, Debian: mesa-vulkan-drivers, chromium; ~1.5 min)
+	@test "$$(id -u)" = 0 || { echo "shots-deps: run as root (apt-get install mesa-vulkan-drivers chromium)"; exit 1; }
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers chromium \
+		|| { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers chromium; }
+
+shots: $(STAMP) ## The views of a run as PNGs in recordings/<run-id>/shots/, no display needed (RUN=<run-id>; default: the newest)
+	@$(BIN)/python -m services.launcher.shots $(if $(RUN),--run $(RUN))
+
+render: $(STAMP) $(KERNELS) ## The rendering checks: make shots on known runs, the web viewer in headless Chromium (~2 min)
+	$(BIN)/pytest tests/render
+
+pictures: $(STAMP) $(KERNELS) ## Re-make docs/images/ from a scripted run of the README (~4 min)
+	docs/images/make_pictures.sh
 
 logs: ## Follow the log of the running (or last) `make up` (recordings/up.log)
 	@test -f recordings/up.log || { echo "no recordings/up.log: run make up first"; exit 1; }

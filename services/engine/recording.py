@@ -6,7 +6,9 @@ calls (docs/recording.md):
 - on load: the demonstration (static) and a ``demonstration loaded`` event;
 - on every applied scene: a ``scene <seq> applied`` event, stamped with the scene's source time;
 - ``simulate`` mode: every RK4 step, on the ``iteration`` timeline (``sim.total_steps``) and on
-  ``source_time`` (the source time of the scene the step adapts to);
+  ``source_time``, stamped when the engine computed it (the engine is the source of the
+  trajectory): on the timeline the viewer opens on, shared with the robot and the camera, a
+  scene change is then followed by its relaxation, step by step, and the energy falls as a curve;
 - ``solve`` mode: the answer is the direct solve, published at once; the recording then replays
   the paper's relaxation towards it, off the answer's path: a second simulation starts from the
   state before the scene change and takes RK4 steps while the engine is idle, a row per step,
@@ -260,7 +262,7 @@ class EngineRecording:
         the one a replay stops at)."""
         assert self.logger is not None
         self._last = max(sim.total_steps, self._last + 1)
-        source_time = time.time() if self._scene is None else self._scene.source_time
+        source_time = time.time()  # [s] when computed: the engine is the trajectory's source
         now = time.monotonic()
         heavy = heavy or self._heavy_due or now - self._heavy_at >= HEAVY_PERIOD_S
         if heavy:

@@ -97,6 +97,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         help=f"stop when the kinetic energy is below E [J] (default: {_DEFAULTS.eps:g})",
     )
     parser.add_argument(
+        "--tol",
+        type=positive_float,
+        metavar="D",
+        help="... and the estimated distance to equilibrium below D [m, rad] "
+        f"(default: {_DEFAULTS.tol:g})",
+    )
+    parser.add_argument(
         "--method",
         choices=("simulate", "solve"),
         help="simulate: the paper's RK4 particle simulation; solve: the same rest state by "
@@ -120,6 +127,7 @@ def _params(args: argparse.Namespace) -> EngineParams:
             law=args.law,
             max_steps=args.max_steps,
             eps=args.eps,
+            tol=args.tol,
         )
     except InvalidParameters as exc:
         raise UsageError(f"parameters: {exc}") from exc
@@ -190,13 +198,16 @@ def run(args: argparse.Namespace) -> int:
         _check_output(args.output)
     for ref_id in missing:
         warn(f"{args.scene}: references: no {ref_id!r}; it keeps its demonstrated pose")
-    method: Method = args.method or ("solve" if _params(args).law == "linear" else "simulate")
+    params = _params(args)
+    method: Method = args.method or ("solve" if params.law == "linear" else "simulate")
     result = _adapt(args, demo, scene, method)
     stats = result.stats
     if not stats.converged:
+        # The two quantities the stop criterion compares, each with its bound.
         warn(
-            f"not converged after {stats.iterations} steps (energy {stats.energy:.3g} J, "
-            f"residual {stats.residual:.3g}); the result is written anyway, try --max-steps"
+            f"not converged after {stats.iterations} steps: distance to equilibrium "
+            f"{stats.distance:.3g} (--tol {params.tol:g}), kinetic energy {stats.energy:.3g} J "
+            f"(--eps {params.eps:g}); the result is written anyway, try --max-steps"
         )
     if args.timing:
         what = "Newton iterations" if method == "solve" else "RK4 steps"

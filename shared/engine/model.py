@@ -213,6 +213,9 @@ class AdaptationStats:
         seconds: wall-clock time of the adaptation [s].
         min_clearance: smallest distance from a sample to the bounding sphere of a reference that
             acts on it as an obstacle [m] (negative: inside); None when no obstacle is near.
+        distance: the estimated distance to equilibrium ‖F‖/λ_min at the end [m or rad]: with
+            ``energy`` the quantity the stop criterion compares (with ``EngineParams.tol``); 0
+            for a solve, and not written to result files.
     """
 
     iterations: int
@@ -221,6 +224,7 @@ class AdaptationStats:
     residual: float
     seconds: float
     min_clearance: float | None
+    distance: float = 0.0
 
 
 @dataclass(frozen=True)

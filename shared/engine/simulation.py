@@ -324,6 +324,7 @@ class ParticleSimulation:
             residual=self._residual if np.isfinite(self._residual) else 0.0,
             seconds=self._seconds,
             min_clearance=clearance(self.state.p, self._obstacles),
+            distance=self._distance,
         )
 
     def result(self) -> AdaptationResult:

@@ -122,6 +122,13 @@ def read_synthetic_scene(path: str | Path) -> SyntheticCamera:
     """
     source = str(path)
     doc = read_yaml(path)
+    if isinstance(doc, dict) and "references" in doc and "markers" not in doc:
+        raise PerceptionError(
+            source,
+            "references",
+            "a world file of the perception service (--source synthetic --world FILE), not a "
+            "synthetic scene; its view is shared/examples/camera/table.png",
+        )
     if not isinstance(doc, dict) or not isinstance(doc.get("markers"), list):
         raise PerceptionError(source, "markers", "missing: a synthetic scene lists its markers")
     camera = _camera_from(doc.get("camera"), source, Path(path).parent)

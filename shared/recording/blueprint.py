@@ -1,4 +1,25 @@
-"""The viewer layout of a run: the 3-D scene, the camera image and the engine's energy plot."""
+"""The viewer layout of a run: every service's file opened together (``make replay``) as one.
+
+What it shows, and why (docs/recording.md, "Viewer layout"; pictures in docs/images/):
+
+- **scene** (3-D): the arm, the objects (their bounding spheres and axes), the demonstrated
+  (green) and adapted (red) tool paths, the adapted path's tool frames, the executed tool path
+  (yellow) and the obstacle links, seen from the front right and above the table, looking at the
+  middle of the task (:data:`EYE_POSITION`, :data:`EYE_TARGET`) rather than at the bounds of
+  everything (the camera 0.9 m up and the arm's link meshes would otherwise set the framing).
+  The reference links (a line from every sample to its object: a filled sheet at n ≈ 300), the
+  particles (on top of the adapted path) and the arm's collision geometry are in the view but
+  hidden: one click in the blueprint panel shows them. The camera's 2-D data is left out of it:
+  it has its own view.
+- **camera** (2-D): the image with the detected markers and both trajectories projected into it
+  (the paper's Figure 1).
+- **energy** and **residual**: the engine's plots (their scales differ by 15 orders of magnitude,
+  so they are two plots).
+- **events**: the engine's event log.
+
+The time panel opens on ``source_time``, the one timeline every file has (the engine's
+``iteration`` is not on the robot's and the camera's data), following the newest data.
+"""
 
 from __future__ import annotations
 
@@ -6,27 +27,53 @@ import rerun.blueprint as rrb
 
 from . import paths
 
+#: Where the 3-D view's eye is [m, base frame]: in front of the robot, to its right, above the
+#: table, so that the arm, the objects and the paths between them are seen at once.
+EYE_POSITION = (1.30, -0.80, 0.75)
+#: What the eye looks at [m, base frame]: the middle of the objects of the task.
+EYE_TARGET = (0.36, 0.0, 0.18)
 
-def default_blueprint() -> rrb.Blueprint:
-    """3-D scene on the left (the camera shows as a frustum with its image); on the right the
-    camera image with markers and projected trajectories, the energy/residual plot, the events.
+#: The names of the views, in the order :func:`default_blueprint` lays them out.
+VIEW_NAMES = ("scene", "camera", "energy", "residual", "events")
 
-    The time panel opens on the ``iteration`` timeline: the engine's data is the densest there.
-    """
-    scene = rrb.Spatial3DView(name="scene", origin="/")
-    camera = rrb.Spatial2DView(name="camera", origin=paths.CAMERA_IMAGE)
-    plot = rrb.TimeSeriesView(
-        name="energy",
+#: Entities in the 3-D view but hidden at first: too dense, or on top of what matters.
+HIDDEN_IN_SCENE = (
+    paths.ENGINE_REFERENCE_LINKS,
+    paths.ENGINE_PARTICLES,
+    f"{paths.ROBOT}/lwr7/collision_geometries",
+)
+
+
+def scene_view() -> rrb.Spatial3DView:
+    """The 3-D view: the workspace from :data:`EYE_POSITION`, the dense parts hidden."""
+    return rrb.Spatial3DView(
+        name="scene",
         origin="/",
-        contents=[f"+ /{paths.ENGINE_ENERGY}", f"+ /{paths.ENGINE_RESIDUAL}"],
+        contents=["+ /**", f"- /{paths.CAMERA}/**"],
+        eye_controls=rrb.EyeControls3D(
+            position=EYE_POSITION, look_target=EYE_TARGET, eye_up=(0.0, 0.0, 1.0)
+        ),
+        overrides={f"/{path}": rrb.EntityBehavior(visible=False) for path in HIDDEN_IN_SCENE},
     )
+
+
+def default_blueprint(*, panels: bool = True) -> rrb.Blueprint:
+    """3-D scene on the left; on the right the camera image with markers and projected
+    trajectories, the energy and residual plots and the events.
+
+    ``panels``: show the viewer's side and time panels (False for screenshots: the views
+    alone).
+    """
+    camera = rrb.Spatial2DView(name="camera", origin=paths.CAMERA_IMAGE)
+    energy = rrb.TimeSeriesView(name="energy", origin=paths.ENGINE_ENERGY)
+    residual = rrb.TimeSeriesView(name="residual", origin=paths.ENGINE_RESIDUAL)
     events = rrb.TextLogView(name="events", origin=paths.ENGINE_EVENTS)
     return rrb.Blueprint(
         rrb.Horizontal(
-            scene,
-            rrb.Vertical(camera, plot, events, row_shares=[3, 2, 1]),
+            scene_view(),
+            rrb.Vertical(camera, rrb.Horizontal(energy, residual), events, row_shares=[3, 2, 1.2]),
             column_shares=[3, 2],
         ),
-        rrb.TimePanel(timeline=paths.ITERATION),
-        collapse_panels=False,
+        rrb.TimePanel(timeline=paths.SOURCE_TIME, play_state="following"),
+        collapse_panels=not panels,
     )

@@ -54,8 +54,8 @@ class EngineLogger:
         *,
         heavy_every: int = 10,
         batch: int = 10,
-        max_frames: int = 40,
-        axis_length: float = 0.02,
+        max_frames: int = 16,
+        axis_length: float = 0.03,
         particle_radius: float = 0.002,
     ) -> None:
         if heavy_every < 1 or max_frames < 1:
@@ -74,11 +74,15 @@ class EngineLogger:
             recorder.before_close(self.flush)
             # Colours once, static: converting them costs as much as the strip itself.
             for path, colour in (
-                (paths.ENGINE_ADAPTED, RED),
                 (paths.ENGINE_REFERENCE_LINKS, BLUE),
                 (paths.ENGINE_OBSTACLE_LINKS, ORANGE),
             ):
                 recorder.log(path, rr.LineStrips3D.from_fields(colors=[colour]), static=True)
+            recorder.log(
+                paths.ENGINE_ADAPTED,
+                rr.LineStrips3D.from_fields(colors=[RED], labels=["adapted"], show_labels=True),
+                static=True,
+            )
             recorder.log(
                 paths.ENGINE_PARTICLES,
                 rr.Points3D.from_fields(colors=[RED], radii=[particle_radius]),
@@ -86,12 +90,17 @@ class EngineLogger:
             )
 
     def log_demonstration(self, demo: Demonstration) -> None:
-        """The demonstrated trajectory as a static green line strip."""
+        """The demonstrated trajectory as a static green line strip, labelled."""
         if not self.recorder.enabled:
             return
         self.recorder.log(
             paths.ENGINE_DEMONSTRATION,
-            rr.LineStrips3D([demo.poses[:, :3].astype(np.float32)], colors=[GREEN]),
+            rr.LineStrips3D(
+                [demo.poses[:, :3].astype(np.float32)],
+                colors=[GREEN],
+                labels=["demonstration"],
+                show_labels=True,
+            ),
             static=True,
         )
 

@@ -40,6 +40,10 @@ ROBOT = "robot"
 #: All joint transforms (named parent/child frames), one entity as in rerun's URDF examples.
 ROBOT_JOINTS = "robot/joint_transforms"
 ROBOT_TOOL_PATH = "robot/tool_path"
+#: Carries the edge from the entity tree's root to the URDF's root link (the base frame).
+ROBOT_BASE = "robot/base"
+#: Rerun's name of the frame of the entity tree's root: the world, i.e. the robot base.
+WORLD_FRAME = "tf#/"
 
 # -- camera -----------------------------------------------------------------------------------
 #: Carries the camera pose in the base frame (Transform3D).

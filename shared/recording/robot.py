@@ -60,9 +60,21 @@ class RobotLogger:
         return tuple(j.name for j in self.joints)
 
     def log_model(self) -> None:
-        """The arm's geometry and fixed transforms, static (once per recording)."""
+        """The arm's geometry and fixed transforms, static (once per recording).
+
+        The URDF's root link is tied to the root of the entity tree (identity: the world is the
+        robot base): without that edge the viewer's 3-D view has two unconnected frame trees,
+        takes the arm's as its frame and cannot place the trajectories, objects and paths.
+        """
         if self.recorder.enabled:
             self.recorder.log_file(self.urdf, entity_path_prefix=paths.ROBOT, static=True)
+            self.recorder.log(
+                paths.ROBOT_BASE,
+                rr.Transform3D(
+                    parent_frame=paths.WORLD_FRAME, child_frame=self.tree.root_link().name
+                ),
+                static=True,
+            )
 
     def log_joint_state(
         self,

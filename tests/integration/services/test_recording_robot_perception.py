@@ -214,23 +214,25 @@ def test_perception_records_the_camera_frames_markers_and_the_adapted_trajectory
 # -- a broken recording is switched off; the service goes on (in process, no Zenoh) -----------
 
 
+def _fail(*_args: object, **_kwargs: object) -> None:
+    raise OSError(28, "No space left on device")
+
+
 def _broken(tmp_path: Path, service: str) -> Recorder:
     """A real recorder whose ``log`` raises, as a full disk would."""
     recorder = open_recording(service, new_run_id(), tmp_path)
-
-    def fail(*_args: object, **_kwargs: object) -> None:
-        raise OSError(28, "No space left on device")
-
-    recorder.log = fail  # type: ignore[method-assign]
+    recorder.log = _fail  # type: ignore[method-assign]
     return recorder
 
 
 def test_a_failing_robot_recording_warns_once_and_stops(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    recording = RobotRecording(_broken(tmp_path, "robot"), BUNDLED_URDF, rate_hz=100.0)
-    recording.start()  # the model goes through log_file, which still works
+    recorder = open_recording("robot", new_run_id(), tmp_path)
+    recording = RobotRecording(recorder, BUNDLED_URDF, rate_hz=100.0)
+    recording.start()  # the model is recorded; then the disk fills up
     assert recording.enabled
+    recorder.log = _fail  # type: ignore[method-assign]
     state = DriverState(
         np.zeros(7), np.array([0.45, 0, 0.35, 0, 1, 0, 0]), None, 0.0, Motion.IDLE, None, None
     )

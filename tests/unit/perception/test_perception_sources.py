@@ -101,3 +101,10 @@ def test_a_corrupt_image_is_raised_once_and_the_folder_reads_on(tmp_path: Path) 
 def test_a_location_the_kind_cannot_take_is_refused() -> None:
     with pytest.raises(SourceUnavailable, match="front: not a location of kind camera: camera:N"):
         open_source("front", "camera")
+
+
+def test_the_service_world_file_is_named_for_what_it_is() -> None:
+    world = Path(__file__).resolve().parents[3] / "deploy" / "perception" / "world.yml"
+    with pytest.raises(PerceptionError, match="a world file of the perception service") as info:
+        open_source(str(world))
+    assert "shared/examples/camera/table.png" in str(info.value)

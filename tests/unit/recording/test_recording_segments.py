@@ -55,15 +55,18 @@ def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> N
     assert not (folder / "engine.rrd").exists()
     # The cap, plus what one check period lets a segment overshoot (a row, with period 0).
     assert total_bytes(folder, "engine") <= CAP + 4 * 8 * KIB
-    newest = kept[-1][1]
     # Every segment opens on its own: static data, the carried calibration, the layout, the id.
     for _, segment in kept:
         assert recording_ids(segment) == {recording_id(run)}
         assert has_blueprint(segment)
         assert {paths.ENGINE_DEMONSTRATION, paths.CAMERA_IMAGE} <= entity_paths(segment)
         assert rows(segment, paths.ENGINE_DEMONSTRATION, "LineStrips3D:strips", static=True).values
-    its = rows(newest, paths.ENGINE_PARTICLES, "Points3D:positions").iterations
-    assert its[-1] == 399  # the newest data is what is kept
+    # The newest data is what is kept (the newest segment may hold only its static start, when
+    # the last row filled the one before).
+    its = [
+        i for _, s in kept for i in rows(s, paths.ENGINE_PARTICLES, "Points3D:positions").iterations
+    ]
+    assert max(its) == 399
 
 
 def test_below_a_segment_nothing_changes(tmp_path: Path) -> None:
