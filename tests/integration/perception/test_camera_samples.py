@@ -52,4 +52,4 @@ def test_the_samples_are_what_the_generator_writes(tmp_path: Path) -> None:
         shipped = SAMPLES / path.relative_to(tmp_path)
         a = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
         b = cv2.imread(str(shipped), cv2.IMREAD_GRAYSCALE)
-        assert b is not None and np.array_equal(a, b), shipped
+        assert a is not None and b is not None and np.array_equal(a, b), shipped

@@ -63,10 +63,8 @@ def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> N
         assert rows(segment, paths.ENGINE_DEMONSTRATION, "LineStrips3D:strips", static=True).values
     # The newest data is what is kept (the newest segment may hold only its static start, when
     # the last row filled the one before).
-    its = [
-        i for _, s in kept for i in rows(s, paths.ENGINE_PARTICLES, "Points3D:positions").iterations
-    ]
-    assert max(its) == 399
+    its = [rows(s, paths.ENGINE_PARTICLES, "Points3D:positions").iterations for _, s in kept]
+    assert max(i for batch in its for i in batch if i is not None) == 399
 
 
 def test_below_a_segment_nothing_changes(tmp_path: Path) -> None:
