@@ -17,7 +17,7 @@ for _ in $(seq 300); do grep -q "launcher  | up: " "$ROOT/up.out" && break; slee
 grep -q "launcher  | up: " "$ROOT/up.out" || { tail -20 "$ROOT/up.out"; exit 1; }
 $PBD scene move cup --xyz 0.59 -0.03 0.045 --rpy 0 0 120
 $PBD watch --until-converged --timeout 30
-$PBD robot execute
+$PBD robot execute || true   # the picture shows the executed path if it ran
 $PBD scene move box --xyz 0.46 0.04 0.15
 $PBD watch --until-converged --timeout 30
 $PBD robot execute || true   # refused or done: the picture shows the box in the way either way

@@ -18,6 +18,7 @@ from shared.contract.session import init_rust_logging
 from shared.recording import new_run_id
 from shared.recording.options import check_run_id
 from shared.recording.recorder import viewer_url
+from shared.recording.retention import DEFAULT_KEEP_RUNS, prune_runs
 from shared.recording.segments import (
     CAP_ENV,
     DEFAULT_MAX_BYTES,
@@ -34,8 +35,9 @@ from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
 from .procs import Output
 
 
-def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
-    """The launcher's configuration, and whether to stop a running one instead (``--down``)."""
+def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
+    """The launcher's configuration, whether to stop a running one instead (``--down``), and
+    how many runs to keep (``--keep-runs``)."""
     defaults = LaunchConfig()
     parser = argparse.ArgumentParser(
         prog="python -m services.launcher",
@@ -94,6 +96,14 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         help=f"size of one recording segment (default {DEFAULT_SEGMENT_BYTES // MIB})",
     )
     parser.add_argument(
+        "--keep-runs",
+        type=int,
+        default=DEFAULT_KEEP_RUNS,
+        metavar="N",
+        help="keep the newest N runs in the recordings folder, deleting older run folders at "
+        f"start (default {DEFAULT_KEEP_RUNS}; 0 keeps all; docs/recording.md)",
+    )
+    parser.add_argument(
         "--no-spares",
         dest="spares",
         action="store_false",
@@ -102,6 +112,8 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
     parser.add_argument("--down", action="store_true", help="stop the launcher running here")
     args = parser.parse_args(argv)
     check_run_id(parser, args.run_id)
+    if args.keep_runs < 0:
+        parser.error(f"--keep-runs {args.keep_runs}: give 0 (keep all) or more")
     if args.viewer is not None:
         try:
             viewer_url(args.viewer)
@@ -129,7 +141,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool]:
         env=recording_env,
         spares=args.spares,
     )
-    return config, args.down
+    return config, args.down, args.keep_runs
 
 
 def _running_pid(pid_file: Path) -> int | None:
@@ -182,7 +194,7 @@ def missing_identities(config: LaunchConfig, names: list[str]) -> str | None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``make up`` (or ``make down`` with ``--down``); returns the exit status."""
-    config, stop = parse_args(argv)
+    config, stop, keep_runs = parse_args(argv)
     if stop:
         return down(config)
     try:
@@ -205,6 +217,10 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     init_rust_logging()
     config.pid_file.write_text(f"{os.getpid()}\n")
+    # One less than kept: this run's folder will be the newest one.
+    doomed = prune_runs(config.recordings, keep_runs - 1) if keep_runs > 0 else []
+    for folder in doomed:
+        print(f"launcher: deleted the old run {folder.name} (--keep-runs {keep_runs})")
     try:
         with config.log_file.open("w") as log:
             return run(config, manifest, Output(sys.stdout, log))

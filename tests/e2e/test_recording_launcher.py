@@ -33,6 +33,7 @@ from services.robot.__main__ import parse_args as robot_args
 from shared.cli.registry import command_names
 from shared.recording import new_run_id, paths, recording_id
 from shared.recording.recorder import is_run_id
+from shared.recording.retention import DEFAULT_KEEP_RUNS
 
 UP_TIMEOUT_S = 60.0  # [s] five interpreters and two setup commands on a loaded 2-core machine
 RUN_ID = "20261213T230000.000Z"
@@ -81,9 +82,12 @@ def test_the_engine_mode_can_be_overridden_and_no_viewer_is_none() -> None:
 
 
 def test_each_make_up_gets_a_run_id_unless_one_is_given() -> None:
-    config, _ = launcher_args([])
-    assert is_run_id(config.run_id)
-    config, _ = launcher_args(["--run-id", RUN_ID, "--viewer", "localhost:9876"])
+    config, _, keep = launcher_args([])
+    assert is_run_id(config.run_id) and keep == DEFAULT_KEEP_RUNS
+    config, _, keep = launcher_args(
+        ["--run-id", RUN_ID, "--viewer", "localhost:9876", "--keep-runs", "3"]
+    )
+    assert keep == 3
     assert (config.run_id, config.viewer) == (RUN_ID, "localhost:9876")
 
 

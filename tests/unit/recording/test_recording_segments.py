@@ -12,6 +12,7 @@ import rerun as rr
 from recording_readback import entity_paths, has_blueprint, recording_ids, rows
 
 from shared.recording import new_run_id, open_recording, paths, recording_id
+from shared.recording.retention import prune_runs
 from shared.recording.segments import (
     CAP_ENV,
     DEFAULT_MAX_BYTES,
@@ -111,3 +112,18 @@ def test_bad_settings_are_refused_in_one_line(env: dict[str, str], message: str)
     with pytest.raises(PolicyError, match=message) as info:
         SegmentPolicy.from_env(env)
     assert "\n" not in str(info.value)
+
+
+def test_only_the_newest_runs_are_kept_and_nothing_else_is_touched(tmp_path: Path) -> None:
+    runs = [f"20261213T2223{k:02d}.000Z" for k in range(5)]
+    for run in runs:
+        (tmp_path / run).mkdir()
+        (tmp_path / run / "engine.rrd").write_bytes(b"x")
+    (tmp_path / "bench").mkdir()
+    (tmp_path / "demos.sqlite").write_bytes(b"db")
+    assert [p.name for p in prune_runs(tmp_path, 2)] == runs[:3]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["bench", "demos.sqlite", *runs[3:]]
+    )
+    assert prune_runs(tmp_path, 2) == []
+    assert [p.name for p in prune_runs(tmp_path, 0)] == runs[3:]
