@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import signal
 import sys
@@ -33,6 +34,8 @@ from shared.security.identity import Identity, SecurityError
 from .launcher import SECURE_ENDPOINT, LaunchConfig, run
 from .manifest import DEFAULT_MANIFEST, ManifestError, load_manifest, problems
 from .procs import Output
+from .replay import ReplayError, rerun_executable
+from .webviewer import WEB, WebViewerError, start_web_viewer
 
 
 def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
@@ -75,7 +78,8 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
     parser.add_argument(
         "--viewer",
         metavar="HOST:PORT",
-        help="the services also stream to a live Rerun viewer there (make up VIEWER=...)",
+        help="the services also stream to a live Rerun viewer there (make up VIEWER=...); "
+        "'web': start Rerun's web viewer for the run (http://127.0.0.1:9090)",
     )
     parser.add_argument(
         "--engine-mode",
@@ -114,7 +118,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
     check_run_id(parser, args.run_id)
     if args.keep_runs < 0:
         parser.error(f"--keep-runs {args.keep_runs}: give 0 (keep all) or more")
-    if args.viewer is not None:
+    if args.viewer is not None and args.viewer != WEB:
         try:
             viewer_url(args.viewer)
         except ValueError as exc:
@@ -217,6 +221,16 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     init_rust_logging()
     config.pid_file.write_text(f"{os.getpid()}\n")
+    web = None
+    if config.viewer == WEB:
+        try:
+            web = start_web_viewer(rerun_executable(), log=config.recordings / "webviewer.log")
+        except (WebViewerError, ReplayError) as exc:
+            print(f"launcher: web viewer: {exc}", file=sys.stderr)
+            config.pid_file.unlink(missing_ok=True)
+            return 1
+        config = dataclasses.replace(config, viewer=web.viewer)
+        print(f"launcher: web viewer of the live run: {web.page()}", flush=True)
     # One less than kept: this run's folder will be the newest one.
     doomed = prune_runs(config.recordings, keep_runs - 1) if keep_runs > 0 else []
     for folder in doomed:
@@ -225,6 +239,8 @@ def main(argv: list[str] | None = None) -> int:
         with config.log_file.open("w") as log:
             return run(config, manifest, Output(sys.stdout, log))
     finally:
+        if web is not None:
+            web.stop()
         config.pid_file.unlink(missing_ok=True)
 
 
