@@ -4,12 +4,13 @@ What it shows, and why (docs/recording.md, "Viewer layout"; pictures in docs/ima
 
 - **scene** (3-D): the arm, the objects (their bounding spheres and axes), the demonstrated
   (green) and adapted (red) tool paths, the adapted path's tool frames, the executed tool path
-  (yellow) and the obstacle links, seen from the front right and above the table, looking at the
+  (yellow), seen from the front right and above the table, looking at the
   middle of the task (:data:`EYE_POSITION`, :data:`EYE_TARGET`) rather than at the bounds of
   everything (the camera 0.9 m up and the arm's link meshes would otherwise set the framing).
   The reference links (a line from every sample to its object: a filled sheet at n ≈ 300), the
-  particles (on top of the adapted path) and the arm's collision geometry are in the view but
-  hidden: one click in the blueprint panel shows them. The camera's 2-D data is left out of it:
+  obstacle links (a fan from every pushed sample to the obstacle's centre), the particles (on
+  top of the adapted path) and the arm's collision geometry are in the view but hidden: one
+  click in the blueprint panel shows them. The camera's 2-D data is left out of it:
   it has its own view.
 - **camera** (2-D): the image with the detected markers and both trajectories projected into it
   (the paper's Figure 1).
@@ -39,6 +40,7 @@ VIEW_NAMES = ("scene", "camera", "energy", "residual", "events")
 #: Entities in the 3-D view but hidden at first: too dense, or on top of what matters.
 HIDDEN_IN_SCENE = (
     paths.ENGINE_REFERENCE_LINKS,
+    paths.ENGINE_OBSTACLE_LINKS,
     paths.ENGINE_PARTICLES,
     f"{paths.ROBOT}/lwr7/collision_geometries",
 )
