@@ -27,8 +27,8 @@ trap - EXIT
 RUN=$(ls "$ROOT" | grep -E '^[0-9]{8}T' | tail -1)
 .venv/bin/python -m services.launcher.shots --recordings "$ROOT" --run "$RUN" --out "$ROOT/shots"
 $PBD eval experiment2 --record -o "$ROOT/experiment2" > /dev/null
-.venv/bin/python -m services.launcher.shots --out "$ROOT/shots-t3" --views scene energy \
-    "$ROOT/experiment2/rerun/t3.rrd"
+.venv/bin/python -m services.launcher.shots "$ROOT/experiment2/rerun/t3.rrd" \
+    --out "$ROOT/shots-t3" --views scene energy
 cp "$ROOT/shots/run.png" docs/images/run.png
 for view in scene camera energy events; do cp "$ROOT/shots/$view.png" "docs/images/$view.png"; done
 cp "$ROOT/shots-t3/scene.png" docs/images/experiment2-t3-scene.png

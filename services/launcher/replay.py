@@ -70,15 +70,21 @@ def rerun_executable(explicit: Path | None = None) -> Path:
     raise ReplayError("no rerun executable (it comes with rerun-sdk): run make venv")
 
 
-def main(argv: list[str] | None = None, env: Mapping[str, str] | None = None) -> int:
-    """Open the run in the viewer; returns the viewer's exit status, or 1 if it cannot start."""
-    parser = argparse.ArgumentParser(
-        prog="python -m services.launcher.replay",
-        description="Open a recorded run (all its services, as one recording) in the Rerun viewer.",
-    )
+def run_parser(prog: str, description: str) -> argparse.ArgumentParser:
+    """The options of a command on one recorded run: ``--run``, ``--recordings``, ``--rerun``."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
     parser.add_argument("--run", help="the run id (default: the newest run)")
     parser.add_argument("--recordings", type=Path, default=DEFAULT_ROOT, metavar="DIR")
     parser.add_argument("--rerun", type=Path, help="the viewer executable (default: .venv's)")
+    return parser
+
+
+def main(argv: list[str] | None = None, env: Mapping[str, str] | None = None) -> int:
+    """Open the run in the viewer; returns the viewer's exit status, or 1 if it cannot start."""
+    parser = run_parser(
+        "python -m services.launcher.replay",
+        "Open a recorded run (all its services, as one recording) in the Rerun viewer.",
+    )
     args = parser.parse_args(argv)
     env = os.environ if env is None else env
     try:

@@ -18,7 +18,6 @@ Vulkan driver, no ``rerun``) is one line on stderr and status 1.
 
 from __future__ import annotations
 
-import argparse
 import functools
 import os
 import socket
@@ -34,9 +33,8 @@ from rerun.experimental import ViewerClient, ViewerState
 from shared.errors import PbdError
 from shared.recording.blueprint import VIEW_NAMES
 from shared.recording.paths import SOURCE_TIME
-from shared.recording.recorder import DEFAULT_ROOT
 
-from .replay import ReplayError, rerun_executable, rrd_files, run_folder
+from .replay import ReplayError, rerun_executable, rrd_files, run_folder, run_parser
 
 NAME = "shots"
 #: Where Debian's Mesa puts its Vulkan drivers' manifests (lavapipe: ``lvp_icd.*.json``).
@@ -184,14 +182,11 @@ def save_views(viewer: ViewerClient, out: Path, names: Sequence[str]) -> list[Sh
 
 def main(argv: list[str] | None = None) -> int:
     """Save the run's views; 0 when every view rendered without an error."""
-    parser = argparse.ArgumentParser(
-        prog="python -m services.launcher.shots",
-        description="Render the views of a recorded run to PNG files, without a display.",
+    parser = run_parser(
+        "python -m services.launcher.shots",
+        "Render the views of a recorded run to PNG files, without a display.",
     )
-    parser.add_argument("--run", help="the run id (default: the newest run)")
-    parser.add_argument("--recordings", type=Path, default=DEFAULT_ROOT, metavar="DIR")
     parser.add_argument("--out", type=Path, help="the folder of the PNGs (default: RUN/shots)")
-    parser.add_argument("--rerun", type=Path, help="the viewer executable (default: .venv's)")
     parser.add_argument(
         "--views", nargs="+", default=VIEW_NAMES, metavar="NAME", help=f"default: {VIEW_NAMES}"
     )
