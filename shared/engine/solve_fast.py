@@ -15,8 +15,9 @@ half-width), found from the links themselves: the Jacobians are assembled link b
 link's receiver and source, so links between samples further apart only widen the band.
 
 Arguments cross into numba as plain tuples of :class:`.fast.LinkModel` and
-:class:`.fast.SceneArrays` (see :mod:`.fast` for why), and the kernels share its force
-evaluation, so that the solver's residual is the RK4 step's.
+:class:`.fast.SceneArrays` (see :mod:`.fast` for why), and the kernels share its obstacle
+forces and quaternion series; the residual at the rest state is each phase's own (the RK4 step's
+forces there to rounding; tests/unit/engine/test_equilibrium.py steps on from it).
 """
 
 from __future__ import annotations
@@ -46,13 +47,11 @@ from .band import (
 from .examples import moved_target_scene, pick_and_place
 from .fast import (
     LinkModel,
-    Poses,
     SceneArrays,
     Wrench,
     _add_obstacle_forces,
     _copy,
     _exp_scale,
-    _forces,
     _jit,
     _kernel_array,
     _log_scale,
@@ -269,9 +268,16 @@ def _turn(q: Array, delta: Array, alpha: float, out: Array) -> None:
 
 @_jit
 def _solve_rotations(
-    model: LinkModel, slots: Array, q: Array, reach: int, max_iterations: int, tol: float
+    model: LinkModel,
+    slots: Array,
+    q: Array,
+    reach: int,
+    max_iterations: int,
+    tol: float,
+    torque: Array,
 ) -> tuple[int, bool]:
-    """Newton's method on τ(q) = 0, ``q`` (n, 4) updated in place; returns the iterations and
+    """Newton's method on τ(q) = 0, ``q`` (n, 4) updated in place and the torques there written
+    to ``torque`` (n, 3) [N·m]; returns the iterations and
     whether the result is a minimum of U with every torque below ``tol``."""
     n = q.shape[0]
     links = model.source.shape[0]
@@ -310,6 +316,7 @@ def _solve_rotations(
         r, r_new = r_new, r
         tau, tau_new = tau_new, tau
         merit = merit_new
+    _copy(torque, tau)
     if _max_row_norm(tau) > tol:
         return iterations, False
     _rotation_jacobian(model, r, blocks)
@@ -484,10 +491,12 @@ def _solve_positions(
     reach: int,
     max_iterations: int,
     tol: float,
+    force_out: Array,
 ) -> tuple[int, bool]:
     """Minimise Φ(p) = ½pᵀAp − rhsᵀp + Σφ_c(p) for fixed ``q``: Newton on F = −∇Φ = 0 with an
     Armijo line search on Φ (:func:`.equilibrium._solve_positions`); ``p`` (n, 3) updated in
-    place. Returns the iterations and whether the result is a minimum with |F| ≤ ``tol``."""
+    place and the net forces there written to ``force_out`` (n, 3) [N]. Returns the iterations
+    and whether the result is a minimum with |F| ≤ ``tol``."""
     n = p.shape[0]
     a, rhs = _position_system(model, scene.slots, q, reach)
     blocks = np.empty((n, 2 * reach + 1, 3, 3))
@@ -550,6 +559,7 @@ def _solve_positions(
     _band_times(a, reach, p, force)
     _subtract_from(rhs, force)
     _add_obstacle_forces(model, scene, p, force)
+    _copy(force_out, force)
     if _max_row_norm(force) > tol:
         return iterations, False
     # Links alone are positive definite whenever a reference holds the chain; only an
@@ -593,17 +603,23 @@ def _solve(
     tol: float,
 ) -> tuple[Array, Array, Array, Array, tuple[int, int, bool, bool], tuple[float, float, float,
            float]]:  # fmt: skip
-    """Both phases from poses (p0, q0), then the conservative forces there (the RK4 kernel's,
-    so that the stop test judges the solve by the step's own forces): see :class:`Solution`."""
+    """Both phases from poses (p0, q0), and the conservative forces at the rest state: see
+    :class:`Solution`."""
     links = LinkModel(*model)
     arrays = SceneArrays(*scene)
     p, q = p0.copy(), q0.copy()
     reach = _link_reach(links, p.shape[0])
-    rot_iterations, rot_ok = _solve_rotations(links, arrays.slots, q, reach, max_iterations, tol)
-    pos_iterations, pos_ok = _solve_positions(links, arrays, p, q, reach, max_iterations, tol)
     n = p.shape[0]
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
-    _forces(links, arrays, Poses(p=p, q=q), out)
+    # Each phase ends with its own residual at the rest state: the torques depend on q only,
+    # and the forces are the links' (linear in p for that q) plus the obstacles', so these are
+    # the forces the RK4 step would evaluate there, to rounding (a force evaluation less).
+    rot_iterations, rot_ok = _solve_rotations(
+        links, arrays.slots, q, reach, max_iterations, tol, out.tau
+    )
+    pos_iterations, pos_ok = _solve_positions(
+        links, arrays, p, q, reach, max_iterations, tol, out.F
+    )
     max_force, norm_force = _norms(out.F)
     max_torque, norm_torque = _norms(out.tau)
     return (
