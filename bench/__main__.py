@@ -15,7 +15,18 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import cold_start, defaults, engine, latency, recording, scale, security, targets, versus
+from bench import (
+    cli_startup,
+    cold_start,
+    defaults,
+    engine,
+    latency,
+    recording,
+    scale,
+    security,
+    targets,
+    versus,
+)
 from shared.perception import bench as perception_bench
 from shared.robot import bench as robot_bench
 
@@ -68,6 +79,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",
         lambda a: defaults.obstacle_rows(),
+    ),
+    "cli_startup": (
+        "pbd start-up: a fresh interpreter, the command's imports, a refused connection",
+        lambda a: cli_startup.run(),
     ),
     "security": (
         "round trip through the hub: plain TCP, mutual TLS, access control, size/rate limits",

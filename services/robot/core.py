@@ -26,7 +26,8 @@ from __future__ import annotations
 import math
 import time
 from collections import Counter
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from enum import Enum
 
 from shared.contract.fields import Array
@@ -78,6 +79,8 @@ class Execution:
     job: Job
     duration: float  # [s]
     started_at: float  # [s, monotonic = the driver's clock] when the driver took it
+    # Per obstacle, the smallest arm-obstacle distance [m] of the motion (its feasibility report).
+    clearances: Mapping[str, float] = field(default_factory=dict)
 
 
 class Tick(Enum):
@@ -97,6 +100,7 @@ class RobotCore:
         self.execution: Execution | None = None
         self.errors: Counter[str] = Counter()
         self.error: str | None = None
+        self.error_time: float | None = None  # [s] Unix time of ``error``
         self.command_seq: int | None = None
         self.recorder: Recorder | None = None
         self.recorded: Recorder | None = None  # the last finished recording, until the next
@@ -125,6 +129,7 @@ class RobotCore:
         where it is kept: a refusal quoting a hostile name must not make the status unbuildable."""
         self.errors[kind] += 1
         self.error = one_line(message)
+        self.error_time = time.time()  # its age for the operator (pbd robot state)
         self.revision += 1
 
     def engine_alive(self, now: float) -> None:
@@ -303,14 +308,20 @@ class RobotCore:
         """Whether ``job`` still stands (no stop since it was queued)."""
         return job.generation == self.generation
 
-    def started(self, job: Job, duration: float, now: float) -> bool:
+    def started(
+        self,
+        job: Job,
+        duration: float,
+        now: float,
+        clearances: Mapping[str, float] | None = None,
+    ) -> bool:
         """The driver took ``job`` (a trajectory of ``duration`` [s]) at monotonic ``now``;
         False if a stop came since it was queued (a lost reference, a stop command): it is no
         motion of ours, and the worker must stop the driver."""
         self.ended(job)
         if not self.current(job):
             return False
-        self.execution = Execution(job, duration, now)
+        self.execution = Execution(job, duration, now, dict(clearances or {}))
         self._executing = True
         self._tripped = False
         self.revision += 1
@@ -406,11 +417,13 @@ class RobotCore:
             command_seq=self.command_seq,
             started_by=None if run is None else run.job.command_seq,
             error=self.error,
+            error_time=self.error_time,
             errors=dict(self.errors),
             trajectory_seq=None if run is None or run.job.msg is None else run.job.msg.seq,
             digest=None if run is None else run.job.digest,
             approved=None if run is None else run.job.approved,
             end_pose=None if run is None or run.job.trajectory is None else _end(run.job),
+            clearances={} if run is None else run.clearances,
         )
 
     def moving(self, state: DriverState) -> bool:

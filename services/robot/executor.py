@@ -160,7 +160,8 @@ class Executor:
         retimed = report.retiming
         duration = trajectory.duration if retimed is None else retimed.duration
         with self.lock:
-            ours = self.core.started(job, duration, time.monotonic())
+            nearest = None if report.clearances is None else report.clearances.nearest
+            ours = self.core.started(job, duration, time.monotonic(), nearest)
         if not ours:  # stopped while IK solved (a lost reference, say) and the driver took it
             self.driver.stop()
             self._finish(job, False, error_payload("busy", f"{what}: stopped before it started"))

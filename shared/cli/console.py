@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 
 from shared.errors import PbdError
-from shared.formats.json_io import write_text
 
 
 class UsageError(PbdError):
@@ -28,4 +27,8 @@ def emit(text: str, output: str | None) -> None:
         sys.stdout.write(text)
         sys.stdout.flush()
     else:
+        # Imported here: the formats pull in the engine's model (SciPy), which a command that
+        # prints to stdout should not wait for.
+        from shared.formats.json_io import write_text
+
         write_text(output, text)

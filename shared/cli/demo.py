@@ -1,24 +1,16 @@
-"""``pbd demo list | show NAME | import FILE | export NAME``: the demostore of a running system.
+"""``pbd demo list | show NAME | import FILE | export NAME | delete NAME``: the demostore.
 
 Files are ``pbd.demonstration/1`` JSON documents (docs/formats.md), the format ``pbd adapt``
-reads and writes, so a demonstration can go from a file to the store and back unchanged.
+reads and writes, so a demonstration can go from a file to the store and back unchanged. Every
+action is a call of the client (:class:`shared.client.Demos`).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 
-import zenoh
-
-from shared.contract.codec import encode
-from shared.contract.convert import demonstration_from_msg, demonstration_to_msg
-from shared.contract.demostore_api import DemoCatalog, DemoRef
-from shared.contract.messages import DemonstrationMsg
-from shared.contract.session import RemoteError, request
-from shared.contract.topics import Topics
-from shared.formats import dumps_demonstration, read_demonstration
+from shared.client import Cell
 
 from . import hub
 from .console import emit
@@ -46,20 +38,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
     export.add_argument("name", metavar="NAME")
     export.add_argument("--version", type=int, help="a stored version (default: the latest)")
     export.add_argument("-o", "--output", metavar="FILE", help="write to FILE (default: stdout)")
-    for sub in (listing, show, importing, export):
+    delete = actions.add_parser("delete", help="delete a stored demonstration (soft)")
+    delete.add_argument("name", metavar="NAME")
+    delete.add_argument("--version", type=int, help="one version (default: every version)")
+    for sub in (listing, show, importing, export, delete):
         hub.add_arguments(sub)
 
 
-def _get(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> DemonstrationMsg:
-    ref = DemoRef(args.name, args.version)
-    return request(session, topics.demostore("get"), ref, DemonstrationMsg, args.timeout)
-
-
-def _list(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> None:
-    catalog = request(session, topics.demostore("list"), None, DemoCatalog, args.timeout)
-    if not catalog.demos:
+def _list(cell: Cell, args: argparse.Namespace) -> None:
+    demos = cell.demos.list()
+    if not demos:
         print("no demonstrations stored (pbd demo import FILE)")
-    for info in catalog.demos:
+    for info in demos:
         stored = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(info.created_at))
         print(
             f"{info.name:<24} version {info.latest_version:<4} "
@@ -67,8 +57,8 @@ def _list(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> N
         )
 
 
-def _show(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> None:
-    demo = _get(session, topics, args)
+def _show(cell: Cell, args: argparse.Namespace) -> None:
+    demo = cell.demos.get(args.name, args.version)
     n = demo.times.size
     duration = float(demo.times[-1] - demo.times[0]) if n else 0.0
     gripper = "no" if demo.gripper is None else "yes"
@@ -79,44 +69,41 @@ def _show(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> N
         print(f"  reference {ref.id:<12} at ({x:.3f}, {y:.3f}, {z:.3f}) m, radius {ref.radius} m")
 
 
-def _same_data(a: DemonstrationMsg, b: DemonstrationMsg) -> bool:
-    # The encoding is canonical for equal data (raw float64 bytes, fields in order).
-    return encode(dataclasses.replace(a, version=0)) == encode(dataclasses.replace(b, version=0))
+def _import(cell: Cell, args: argparse.Namespace) -> None:
+    stored = cell.demos.put(args.file, name=args.name, if_changed=args.if_changed)
+    if stored.unchanged:
+        print(f"{stored.ref.name} unchanged (version {stored.ref.version})")
+    else:
+        print(f"stored {stored.ref.name} version {stored.ref.version} ({stored.samples} samples)")
 
 
-def _import(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> None:
-    demo = read_demonstration(args.file)
-    if args.name is not None:
-        demo = dataclasses.replace(demo, name=args.name)
-    msg = demonstration_to_msg(demo)
-    if args.if_changed:
-        try:
-            latest = request(session, topics.demostore("get"), DemoRef(msg.name), DemonstrationMsg)
-        except RemoteError as exc:
-            if exc.code != "not_found":
-                raise
-        else:
-            if _same_data(latest, msg):
-                print(f"{msg.name} unchanged (version {latest.version})")
-                return
-    ref = request(session, topics.demostore("put"), msg, DemoRef, args.timeout)
-    print(f"stored {ref.name} version {ref.version} ({msg.times.size} samples)")
+def _export(cell: Cell, args: argparse.Namespace) -> None:
+    emit(cell.demos.export(args.name, version=args.version), args.output)
 
 
-def _export(session: zenoh.Session, topics: Topics, args: argparse.Namespace) -> None:
-    text = dumps_demonstration(demonstration_from_msg(_get(session, topics, args)))
-    emit(text, args.output)
+def _delete(cell: Cell, args: argparse.Namespace) -> None:
+    deleted = cell.demos.delete(args.name, args.version)
+    versions = ", ".join(str(v) for v in deleted.versions) or "none"
+    print(f"deleted {deleted.name} version(s) {versions}")
 
 
-_ACTIONS = {"list": _list, "show": _show, "import": _import, "export": _export}
+_ACTIONS = {
+    "list": _list,
+    "show": _show,
+    "import": _import,
+    "export": _export,
+    "delete": _delete,
+}
 
 
 def run(args: argparse.Namespace) -> int:
     """Run one demostore action."""
     if args.action == "import":
+        from shared.formats import read_demonstration
+
         read_demonstration(args.file)  # a bad file is reported before connecting
-    with hub.connected(args) as (session, topics):
-        _ACTIONS[args.action](session, topics, args)
+    with hub.connected(args) as cell:
+        _ACTIONS[args.action](cell, args)
     return 0
 
 

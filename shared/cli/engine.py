@@ -4,9 +4,6 @@ from __future__ import annotations
 
 import argparse
 
-from shared.contract.demostore_api import DemoRef
-from shared.contract.session import request
-
 from . import hub
 from .registry import Command
 
@@ -24,10 +21,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Ask the engine to load the demonstration; it fetches it from the demostore itself."""
-    with hub.connected(args) as (session, topics):
-        loaded = request(
-            session, topics.engine_load(), DemoRef(args.name, args.version), DemoRef, args.timeout
-        )
+    with hub.connected(args) as cell:
+        loaded = cell.engine.load(args.name, args.version)
     print(f"engine: loaded {loaded.name} version {loaded.version}")
     return 0
 

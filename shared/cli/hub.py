@@ -1,7 +1,9 @@
-"""What the ``pbd`` commands that talk to a running system share: the hub options and session.
+"""What the ``pbd`` commands that talk to a running system share: the hub options and the cell.
 
-Tools are short-lived Zenoh clients of the hub that ``make up`` starts. Unlike services they do
-not wait for the hub: without one they fail in one line within ``--connect-timeout``.
+Every such command is a short-lived client of the hub that ``make up`` starts, through the
+client API (:mod:`shared.client`): the command parses, calls the client and prints, so the two
+cannot drift. Unlike services they do not wait for the hub: without one they fail in one line
+within ``--connect-timeout``.
 """
 
 from __future__ import annotations
@@ -12,25 +14,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-import zenoh
-
-from shared.contract.session import (
-    QueryTimeout,
-    ServiceError,
-    ServiceUnavailable,
-    init_rust_logging,
-    load_config,
-)
-from shared.contract.topics import DEFAULT_PREFIX, Topics
-from shared.security.identity import SecurityError
-
-from .console import UsageError
-
-#: Where ``make up`` starts the hub; ``--connect`` or ``$PBD_CONNECT`` choose another.
-DEFAULT_ENDPOINT = "tcp/127.0.0.1:7447"
-
-#: Where ``make up SECURE=1`` starts it (the default with an identity).
-DEFAULT_SECURE_ENDPOINT = "tls/127.0.0.1:7447"
+from shared.client import DEFAULT_ENDPOINT, DEFAULT_SECURE_ENDPOINT, Cell, connect
+from shared.contract.topics import DEFAULT_PREFIX
 
 
 def add_arguments(parser: argparse.ArgumentParser, timeout: bool = True) -> None:
@@ -71,39 +56,14 @@ def add_arguments(parser: argparse.ArgumentParser, timeout: bool = True) -> None
 
 
 @contextmanager
-def connected(args: argparse.Namespace) -> Iterator[tuple[zenoh.Session, Topics]]:
-    """A client session of the hub and the topics; service failures become one-line errors."""
-    init_rust_logging()
-    identity = args.identity
-    endpoint = args.connect or (DEFAULT_ENDPOINT if identity is None else DEFAULT_SECURE_ENDPOINT)
-    try:
-        config = load_config(
-            "client", connect=[endpoint], connect_timeout_s=args.connect_timeout, identity=identity
-        )
-    except SecurityError as exc:
-        raise UsageError(str(exc)) from None
-    try:
-        session = zenoh.open(config)
-    except zenoh.ZError:
-        if identity is None and endpoint.startswith("tls/"):
-            raise UsageError(
-                f"no hub at {endpoint}: TLS needs --identity (or PBD_IDENTITY)"
-            ) from None
-        if identity is None:
-            raise UsageError(f"no hub at {endpoint} (start it with make up)") from None
-        raise UsageError(
-            f"no hub at {endpoint} accepts identity {identity} (is the hub up, with the "
-            "same CA, and does its certificate name that host?)"
-        ) from None
-    with session:
-        try:
-            yield session, Topics(args.prefix)
-        except ServiceUnavailable as exc:
-            if identity is None or isinstance(exc, QueryTimeout):
-                raise UsageError(str(exc)) from exc
-            # The hub drops what an identity may not do without a word: say it may be that.
-            raise UsageError(
-                f"{exc}; or the hub's access control refused it to identity {identity}"
-            ) from exc
-        except ServiceError as exc:
-            raise UsageError(str(exc)) from exc
+def connected(args: argparse.Namespace) -> Iterator[Cell]:
+    """The cell (a client session of the hub) for the command-line options; its errors are
+    the one-line errors ``pbd`` prints."""
+    with connect(
+        args.connect,
+        identity=args.identity,
+        prefix=args.prefix,
+        timeout_s=getattr(args, "timeout", None) or 10.0,
+        connect_timeout_s=args.connect_timeout,
+    ) as cell:
+        yield cell

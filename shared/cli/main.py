@@ -1,8 +1,9 @@
 """``pbd``, the command-line tool: ``pbd <command> …`` (``pbd --help`` lists the commands).
 
-Exit status: 0 on success, 2 on bad input of any kind (a file, a field, an option), reported as
-exactly one line ``pbd: error: <file>: <field>: <what>`` on stderr; warnings are one line each,
-``pbd: warning: …``.
+Exit status: 0 on success, 2 on bad input of any kind (a file, a field, an option, an unknown
+name, no hub or service), reported as exactly one line ``pbd: error: <file>: <field>: <what>`` on
+stderr; 1 when the cell said no (the robot refused or stopped, a wait ran out); warnings are one
+line each, ``pbd: warning: …``.
 """
 
 from __future__ import annotations
@@ -75,9 +76,11 @@ def main(argv: list[str] | None = None) -> int:
         return status
     except SystemExit as exc:  # --help
         return exc.code if isinstance(exc.code, int) else 0
-    except (PbdError, UsageError) as exc:  # the project's errors: one line each
+    except PbdError as exc:  # the project's errors: one line each
         error(str(exc))
-        return 2
+        # The client's errors say which status (1: the cell did it, e.g. the robot refused).
+        status = getattr(exc, "exit_status", 2)
+        return status if isinstance(status, int) else 2
     except BrokenPipeError:
         _silence_stdout()
         return 1

@@ -1,18 +1,18 @@
 """``pbd status``: which services are alive (liveliness tokens), and what the engine is doing:
-its state, and the references its trajectory rests on, with any lost or stale one and its age."""
+its state, what it refused (each counter with its meaning), and the references its trajectory
+rests on, with any lost or stale one and its age."""
 
 from __future__ import annotations
 
 import argparse
 import time
 
-from shared.contract.messages import EngineStatus, SceneUpdate
-from shared.contract.session import ServiceError, request
+from shared.client import ClientError
 
 from . import hub
 from .references import other_lost_lines, state_lines
 from .registry import Command
-from .watch import status_line
+from .watch import status_lines
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -23,32 +23,24 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """List the live services; exit status 1 when the engine is not among them."""
-    with hub.connected(args) as (session, topics):
-        prefix = topics.alive("x")[: -len("x")]
-        names = sorted(
-            str(reply.ok.key_expr).removeprefix(prefix)
-            for reply in session.liveliness().get(topics.alive_any(), timeout=args.timeout)
-            if reply.ok is not None
-        )
+    with hub.connected(args) as cell:
+        names = cell.alive()
         for name in names:
             print(f"{name:<12} alive")
         # The launcher's token while it restarts a service that died (make logs says why).
-        restart_prefix = topics.restarting("x")[: -len("x")]
-        for reply in session.liveliness().get(topics.restarting_any(), timeout=args.timeout):
-            if reply.ok is not None:
-                name = str(reply.ok.key_expr).removeprefix(restart_prefix)
-                print(f"{name:<12} restarting (it died; make logs says why)")
+        for name in cell.restarting():
+            print(f"{name:<12} restarting (it died; make logs says why)")
         if "engine" not in names:
             return 1
         try:
-            status = request(session, topics.engine_status(), None, EngineStatus, args.timeout)
-        except ServiceError as exc:
+            status = cell.engine.status()
+        except ClientError as exc:
             print(f"engine: {exc}")
             return 1
-        print(status_line(status))
+        print("\n".join(status_lines(status)))
         try:  # for the lost objects nothing rests on (the scene lists every lost one)
-            scene = request(session, topics.engine_scene(), None, SceneUpdate, args.timeout)
-        except ServiceError:
+            scene = cell.scene.show()
+        except ClientError:
             scene = None  # no scene yet: nothing is lost either
         now = time.time()
         for line in state_lines(status.references, now) + other_lost_lines(

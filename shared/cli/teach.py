@@ -6,23 +6,16 @@ and its obstacles alike: every object seen is a reference of the new demonstrati
 stream (joints, tool pose, gripper at the state rate). Move the arm meanwhile: by hand on a
 real arm, with ``pbd guide PATH.csv`` in simulation. ``stop`` ends the recording, stores it in
 the demostore as a new version of NAME and prints that version; ``pbd engine load NAME`` then
-adapts it.
+adapts it. Both are calls of the client (:meth:`shared.client.Robot.teach_start`, ``teach_stop``).
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 
-from shared.contract.convert import reference_to_entry
-from shared.contract.demostore_api import DemoRef
-from shared.contract.messages import DemonstrationMsg, SceneUpdate
-from shared.contract.robot_api import RobotStatus, TeachStart
-from shared.contract.session import RemoteError, request
-from shared.formats import read_scene
+from shared.client import ReferenceEntry
 
 from . import hub
-from .console import UsageError
 from .registry import Command
 
 
@@ -43,39 +36,26 @@ def configure(parser: argparse.ArgumentParser) -> None:
         hub.add_arguments(sub)
 
 
-def _references(args: argparse.Namespace, scene: SceneUpdate | None) -> TeachStart:
-    if args.scene is not None:
-        refs = tuple(reference_to_entry(r) for r in read_scene(args.scene).references.values())
-    else:
-        assert scene is not None
-        # The engine's obstacles include the objects the *loaded* demonstration does not know;
-        # for the new one they are references like the others.
-        refs = scene.objects
-    return TeachStart(args.name, refs, time.time())
+def _file_references(path: str) -> tuple[ReferenceEntry, ...]:
+    from shared.contract.convert import reference_to_entry
+    from shared.formats import read_scene
+
+    return tuple(reference_to_entry(r) for r in read_scene(path).references.values())
 
 
 def run(args: argparse.Namespace) -> int:
     """Start or stop a recording."""
+    refs = None
     if args.action == "start" and args.scene is not None:
-        read_scene(args.scene)  # a bad file is reported before connecting
-    with hub.connected(args) as (session, topics):
+        refs = _file_references(args.scene)  # a bad file is reported before connecting
+    with hub.connected(args) as cell:
         if args.action == "start":
-            scene = None
-            if args.scene is None:
-                try:
-                    scene = request(session, topics.engine_scene(), None, SceneUpdate, args.timeout)
-                except RemoteError as exc:
-                    raise UsageError(
-                        f"teach start: no scene to take the references from ({exc.message}); "
-                        "load a demonstration into the engine or pass --scene FILE"
-                    ) from None
-            msg = _references(args, scene)
-            request(session, topics.robot_teach("start"), msg, RobotStatus, args.timeout)
-            ids = ", ".join(r.id for r in msg.references) or "none"
+            taken = cell.robot.teach_start(args.name, refs)
+            ids = ", ".join(r.id for r in taken) or "none"
             print(f"recording {args.name} (references: {ids}); pbd teach stop to store it")
             return 0
-        demo = request(session, topics.robot_teach("stop"), None, DemonstrationMsg, args.timeout)
-        ref = request(session, topics.demostore("put"), demo, DemoRef, args.timeout)
+        demo, ref = cell.robot.teach_stop()
+    assert ref is not None
     duration = float(demo.times[-1] - demo.times[0])
     print(f"stored {ref.name} version {ref.version} ({demo.times.size} samples, {duration:.2f} s)")
     return 0

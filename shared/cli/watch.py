@@ -4,26 +4,24 @@ Prints one line per adapted trajectory (iteration, energy, residual, converged, 
 time − the scene's observation time) and one per change of the engine's status. It starts with
 the engine's current trajectory (asked on the trajectory's key), so ``--until-converged`` after
 ``pbd scene move`` ends as soon as the moved scene converged, even if that happened first.
+``--timeout S`` ends it S seconds after the process started.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import queue
 import time
-from collections.abc import Callable
 
-import zenoh
-
-from shared.contract.codec import DecodeError, decode
-from shared.contract.messages import AdaptedTrajectory, EngineStatus
-from shared.contract.session import RemoteError, ServiceUnavailable, request
+from shared.client import EngineStatus, Refused, Trajectory, Unavailable
+from shared.client.counters import ENGINE, explain
 
 from . import hub
 from .console import error, warn
 from .registry import Command
 
-Event = tuple[str, bytes, float]  # (topic kind, payload, arrival Unix time [s])
+Event = Trajectory | EngineStatus
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -42,28 +40,29 @@ def configure(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def trajectory_line(msg: AdaptedTrajectory, arrived: float | None) -> str:
-    """One line about ``msg``; latency is ``arrived`` − the scene's source time [ms] (None: the
-    engine's current trajectory, asked for, whose latency says nothing)."""
+def trajectory_line(traj: Trajectory) -> str:
+    """One line about ``traj``; latency is its arrival − the scene's source time [ms]
+    ("current" for the engine's current trajectory, asked for, whose latency says nothing)."""
+    msg = traj.message
     state = "converged" if msg.converged else "adapting"
-    if arrived is None:
-        latency = "current"
-    else:
-        latency = f"latency {(arrived - msg.source_time) * 1000.0:.1f} ms"
+    latency = "current" if traj.latency_s is None else f"latency {traj.latency_s * 1000.0:.1f} ms"
     return (
         f"trajectory {msg.demo_name} scene {msg.scene_seq}: {state}, iteration {msg.iteration}, "
         f"energy {msg.energy:.3g} J, residual {msg.residual:.3g}, {latency}"
     )
 
 
-def status_line(msg: EngineStatus) -> str:
-    """One line about the engine's status."""
-    errors = ", ".join(f"{k} {v}" for k, v in sorted(msg.errors.items())) or "none"
-    return (
+def status_lines(msg: EngineStatus) -> list[str]:
+    """The engine's status: one line, then one per refusal counter with its meaning."""
+    head = (
         f"status {msg.state}: demo {msg.demo_name or '-'}, scene {msg.scene_seq}, "
-        f"iteration {msg.iteration}, scenes {msg.scenes_applied}/{msg.scenes_received} applied, "
-        f"errors: {errors}"
+        f"iteration {msg.iteration}, scenes {msg.scenes_applied}/{msg.scenes_received} applied"
     )
+    if not msg.errors:
+        return [head + ", nothing refused"]
+    return [head + ", refused:"] + [
+        f"  {explain(kind, count, ENGINE)}" for kind, count in sorted(msg.errors.items())
+    ]
 
 
 def _status_key(msg: EngineStatus) -> tuple[object, ...]:
@@ -71,57 +70,59 @@ def _status_key(msg: EngineStatus) -> tuple[object, ...]:
     return (msg.state, msg.demo_name, msg.scene_seq, tuple(sorted(msg.errors.items())))
 
 
-def _show(kind: str, payload: bytes, arrived: float, seen: list[tuple[object, ...]]) -> bool:
-    """Print an event; True if it is a converged trajectory."""
-    if kind == "status":
-        status = decode(payload, EngineStatus)
-        if not seen or seen[-1] != _status_key(status):
-            seen.append(_status_key(status))
-            print(status_line(status), flush=True)
-        return False
-    traj = decode(payload, AdaptedTrajectory)
-    print(trajectory_line(traj, arrived), flush=True)
-    return traj.converged
+def _watch(args: argparse.Namespace, deadline: float | None) -> bool:
+    """Print until done; True when the wanted trajectory came (or nothing was wanted)."""
+    events: queue.Queue[Event] = queue.Queue()
+    seen: list[tuple[object, ...]] = []
+    with hub.connected(args) as cell:
+        cell.engine.updates(callback=events.put)
+        cell.engine.status_updates(callback=events.put)
+        try:
+            left = 2.0 if deadline is None else max(0.1, min(2.0, deadline - time.monotonic()))
+            now = cell.engine.trajectory(extras=False, timeout_s=left)
+            print(trajectory_line(now), flush=True)
+            if args.once or (args.until_converged and now.converged):
+                return True
+        except Refused as exc:  # no scene yet: wait for one
+            print(f"engine: {exc.message}", flush=True)
+        except Unavailable:
+            warn("no engine answers yet; waiting for it")
+        while deadline is None or time.monotonic() < deadline:
+            try:
+                event = events.get(timeout=0.05)
+            except queue.Empty:
+                continue
+            if isinstance(event, EngineStatus):
+                if not seen or seen[-1] != _status_key(event):
+                    seen.append(_status_key(event))
+                    print("\n".join(status_lines(event)), flush=True)
+                continue
+            print(trajectory_line(event), flush=True)
+            if args.once or (args.until_converged and event.converged):
+                return True
+    return not (args.once or args.until_converged)
+
+
+def _since_start_s() -> float:
+    """Seconds since this process started [s] (its imports and the interpreter's start count
+    against ``--timeout``: a script's ``pbd watch --timeout 3`` ends ~3 s after it ran it).
+
+    Read from Linux's /proc (both clocks count from boot, in 10 ms ticks); 0 elsewhere."""
+    try:
+        with open("/proc/self/stat") as stat, open("/proc/uptime") as uptime:
+            # Field 22 is the start time in clock ticks; fields 3… follow the ")" of the name.
+            start_ticks = int(stat.read().rsplit(")", 1)[1].split()[19])
+            up_s = float(uptime.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return max(0.0, up_s - start_ticks / os.sysconf("SC_CLK_TCK"))
 
 
 def run(args: argparse.Namespace) -> int:
     """Print events until done (``--once``/``--until-converged``), timeout or Ctrl-C."""
-    events: queue.Queue[Event] = queue.Queue()
-    deadline = None if args.timeout is None else time.monotonic() + args.timeout
-    seen: list[tuple[object, ...]] = []
-    with hub.connected(args) as (session, topics):
-
-        def listener(kind: str) -> Callable[[zenoh.Sample], None]:
-            def on_sample(sample: zenoh.Sample) -> None:
-                events.put((kind, sample.payload.to_bytes(), time.time()))
-
-            return on_sample
-
-        session.declare_subscriber(topics.adapted_trajectory(), listener("trajectory"))
-        session.declare_subscriber(topics.engine_status(), listener("status"))
-        try:
-            now = request(session, topics.adapted_trajectory(), None, AdaptedTrajectory, 2.0)
-            print(trajectory_line(now, None), flush=True)
-            if args.once or (args.until_converged and now.converged):
-                return 0
-        except RemoteError as exc:  # no scene yet: wait for one
-            print(f"engine: {exc.message}", flush=True)
-        except ServiceUnavailable:
-            warn("no engine answers yet; waiting for it")
-        while deadline is None or time.monotonic() < deadline:
-            try:
-                kind, payload, arrived = events.get(timeout=0.1)
-            except queue.Empty:
-                continue
-            try:
-                converged = _show(kind, payload, arrived, seen)
-            except DecodeError as exc:
-                warn(f"{kind}: {exc}")
-                continue
-            if kind == "trajectory" and (args.once or (args.until_converged and converged)):
-                return 0
-    if not (args.once or args.until_converged):
-        return 0  # watched for --timeout seconds, as asked
+    deadline = None if args.timeout is None else time.monotonic() + args.timeout - _since_start_s()
+    if _watch(args, deadline):
+        return 0
     what = "trajectory" if args.once else "converged trajectory"
     error(f"no {what} within {args.timeout} s")
     return 1

@@ -18,7 +18,7 @@ from typing import Any, ClassVar
 
 from . import fields as f
 from .fields import Array, InvalidMessage
-from .limits import MAX_ERROR_KINDS, MAX_REFERENCES
+from .limits import MAX_ERROR_KINDS, MAX_OBSTACLES, MAX_REFERENCES
 from .messages import ReferenceEntry, digest_field
 
 
@@ -68,6 +68,10 @@ class RobotStatus:
     digest: str | None = None
     approved: str | None = None
     end_pose: Array | None = None  # (7,) the executed trajectory's last pose, world frame
+    # Optional, added in version 1: when ``error`` was refused (Unix time [s]), and per obstacle
+    # the smallest distance [m] between the whole arm and it over the executed trajectory.
+    error_time: float | None = None
+    clearances: Mapping[str, float] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         _set(self, "motion", f.choice(self.motion, self.MOTIONS, "motion"))
@@ -92,6 +96,15 @@ class RobotStatus:
                 _set(self, name, digest_field(getattr(self, name), name))
         if self.end_pose is not None:
             _set(self, "end_pose", f.poses(self.end_pose, "end_pose", rows=False))
+        if self.error_time is not None:
+            _set(self, "error_time", f.real(self.error_time, "error_time", minimum=0.0))
+        if len(self.clearances) > MAX_OBSTACLES:
+            raise InvalidMessage(f"clearances: {len(self.clearances)}, at most {MAX_OBSTACLES}")
+        distances = {
+            f.ident(k, "clearances key"): f.real(v, f"clearances[{k!r}]")
+            for k, v in dict(self.clearances).items()
+        }
+        _set(self, "clearances", distances)
         if len(self.errors) > MAX_ERROR_KINDS:
             raise InvalidMessage(f"errors: {len(self.errors)} kinds, at most {MAX_ERROR_KINDS}")
         counts = {

@@ -14,8 +14,8 @@ gripper grasps) are not checked: touching them is the task.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import coal
@@ -40,11 +40,14 @@ class Clearances:
             depth for deep ones).
         body: (n,) name of the arm's collision body of that pair.
         obstacle: (n,) name of the obstacle of that pair.
+        nearest: per obstacle, the smallest distance [m] of any arm body to it over all the
+            samples (``pbd robot execute`` reports it).
     """
 
     distance: Array
     body: tuple[str, ...]
     obstacle: tuple[str, ...]
+    nearest: Mapping[str, float] = field(default_factory=dict)
 
 
 class ArmCollision:
@@ -89,12 +92,16 @@ class ArmCollision:
         qs = np.atleast_2d(np.asarray(q, dtype=np.float64))
         distance = np.empty(qs.shape[0])
         bodies, obstacles = [], []
+        nearest = dict.fromkeys(self._names, float("inf"))
         for i, qi in enumerate(qs):
             pin.computeDistances(self._model, self._data, self._geometry, self._geometry_data, qi)
             results = [r.min_distance for r in self._geometry_data.distanceResults]
+            for (_, obstacle_index), d in zip(self._pairs, results, strict=True):
+                name = self._names[obstacle_index]
+                nearest[name] = min(nearest[name], float(d))
             k = int(np.argmin(results))
             distance[i] = results[k]
             body, obstacle = self._pairs[k]
             bodies.append(self._bodies[body])
             obstacles.append(self._names[obstacle])
-        return Clearances(distance, tuple(bodies), tuple(obstacles))
+        return Clearances(distance, tuple(bodies), tuple(obstacles), nearest)

@@ -18,7 +18,7 @@ from service_procs import START_TIMEOUT_S, start
 
 from services.robot.guide import READY_POSE
 from shared.cli.main import main as pbd
-from shared.cli.robot import robot_state
+from shared.client import Cell
 from shared.contract.messages import AdaptedTrajectory
 from shared.contract.robot_api import RobotStatus
 from shared.contract.session import request, wait_for_token
@@ -71,7 +71,7 @@ def test_a_scene_without_robot_start_is_adapted_from_the_resting_arm(tmp_path: P
             park(tmp_path, stack.endpoint, (0.03, 0.04, -0.02))
             status = request(session, TOPICS.robot_status(), None, RobotStatus, 5.0)
             assert status.motion == "finished", stack.logs()
-            rest = robot_state(session, TOPICS, 5.0)
+            rest = Cell(session, TOPICS, 5.0, None).robot.state()
             assert not rest.moving
             assert np.linalg.norm(rest.tool_pose[:3] - demo.poses[0, :3]) > 0.04  # a real move
 
@@ -82,7 +82,7 @@ def test_a_scene_without_robot_start_is_adapted_from_the_resting_arm(tmp_path: P
 
             # The arm is brought elsewhere and rests: the same scene re-adapts from there.
             park(tmp_path, stack.endpoint, (-0.02, -0.05, 0.01))
-            again = robot_state(session, TOPICS, 5.0)
+            again = Cell(session, TOPICS, 5.0, None).robot.state()
             assert np.linalg.norm(again.tool_pose[:3] - rest.tool_pose[:3]) > 0.04
             adapted_from(collector, 1, again.tool_pose)
         except BaseException:

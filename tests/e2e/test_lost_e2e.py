@@ -20,7 +20,7 @@ from launched_stack import TOPICS, launched, watching
 from service_procs import REPO, wait_until
 
 from shared.cli.main import main as pbd
-from shared.cli.robot import robot_status
+from shared.client import Cell
 
 PBD = Path(sys.executable).parent / "pbd"
 OUT_OF_VIEW = ("1.5", "0", "0.045")  # [m] beyond the camera's x ≈ −0.1…0.86 m
@@ -40,9 +40,8 @@ def test_a_lost_cup_stops_and_refuses_the_execution_and_a_cup_seen_again_execute
             running = subprocess.Popen(
                 [str(PBD), "robot", "execute", *hub], cwd=REPO, text=True, stderr=subprocess.PIPE
             )
-            wait_until(
-                lambda: robot_status(session, TOPICS, 5.0).motion == "executing", 30.0, "a motion"
-            )
+            robot = Cell(session, TOPICS, 5.0, None).robot
+            wait_until(lambda: robot.status().motion == "executing", 30.0, "a motion")
             start = time.monotonic()
             assert pbd(["scene", "move", "cup", "--xyz", *OUT_OF_VIEW, *hub]) == 0
             moved_s = time.monotonic() - start
@@ -52,7 +51,7 @@ def test_a_lost_cup_stops_and_refuses_the_execution_and_a_cup_seen_again_execute
             assert running.returncode == 1, stopped
             assert re.search(f"robot refused: execute 'pick_place': cup lost {AGO}", stopped)
             assert re.search(r"the motion still rests on it; stopped at [0-3]\.\d\d s", stopped)
-            assert robot_status(session, TOPICS, 5.0).motion == "stopped"
+            assert robot.status().motion == "stopped"
             assert pbd(["watch", "--until-converged", "--timeout", "20", *hub]) == 0
             capsys.readouterr()
 

@@ -19,7 +19,7 @@ from scenes import example, moved_scene
 from service_procs import START_TIMEOUT_S, start
 
 from shared.cli.main import main as pbd
-from shared.cli.robot import robot_state
+from shared.client import Cell
 from shared.contract.messages import ReferenceEntry, SceneUpdate
 from shared.contract.session import wait_for_token
 from shared.robot import ToolTrajectory, load_arm, solve_trajectory
@@ -48,7 +48,7 @@ def test_the_arm_swings_clear_of_an_obstacle_or_refuses_one_it_cannot_clear(
             free = collector.converged(1)
             # Where the robot's IK puts the elbow late in the motion, and a ball just outside it
             # there: clear of the arm at the start, in the elbow's way later (checked below).
-            q_now = robot_state(session, TOPICS, 5.0).joint_positions
+            q_now = Cell(session, TOPICS, 5.0, None).robot.state().joint_positions
             plan = solve_trajectory(arm, ToolTrajectory.of(free), q_now)
             model = arm._model
             data = model.createData()
@@ -68,7 +68,7 @@ def test_the_arm_swings_clear_of_an_obstacle_or_refuses_one_it_cannot_clear(
             dodged = collector.converged(2)
             assert [o.id for o in dodged.obstacles] == ["box"]
             assert pbd(["robot", "execute", *hub]) == 0, stack.logs()
-            end = robot_state(session, TOPICS, 5.0)
+            end = Cell(session, TOPICS, 5.0, None).robot.state()
             assert np.linalg.norm(end.tool_pose[:3] - dodged.poses[-1, :3]) <= 1e-4
 
             post = ReferenceEntry("post", np.array([0.13, 0.0, 0.05, 0.0, 0.0, 0.0, 1.0]), 0.05)

@@ -21,7 +21,7 @@ from scenes import example
 from service_procs import START_TIMEOUT_S, free_port, start
 
 from shared.cli.main import main as pbd
-from shared.cli.robot import robot_state
+from shared.client import Cell
 from shared.contract.demostore_api import DemoRef
 from shared.contract.messages import DemonstrationMsg, ReferenceEntry, SceneUpdate
 from shared.contract.session import request, wait_for_token
@@ -105,7 +105,7 @@ def test_teach_store_adapt_execute(tmp_path: Path, capsys: pytest.CaptureFixture
         capsys.readouterr()
         assert pbd(["robot", "execute", *hub]) == 0, stack.logs()
         assert "slowed down for the joints' speed limits" in capsys.readouterr().out
-        state = robot_state(session, TOPICS, 5.0)
+        state = Cell(session, TOPICS, 5.0, None).robot.state()
         end = adapted.poses[-1]
         assert np.linalg.norm(state.tool_pose[:3] - end[:3]) <= 1e-4
         assert float(quat_angle(state.tool_pose[3:], end[3:])) <= math.radians(0.1)

@@ -1,10 +1,10 @@
-"""``pbd scene move/set`` while a simulated camera runs: move the simulated objects, not the scene.
+"""Moving objects while a simulated camera runs: place them in the simulated world, not the scene.
 
 With ``python -m services.perception --source synthetic`` (what ``make up`` starts) the scene
-comes from the camera: publishing a ``SceneUpdate`` directly would be overwritten by the next
-perceived one. So when the ``simworld`` liveliness token is alive, ``pbd scene move`` places the
-object in the simulated world (the ``sim/world/set`` queryable); the synthetic camera renders its
-marker there, perception measures it and publishes the scene, and the engine adapts. The command
+comes from the camera: a ``SceneUpdate`` published directly would be overwritten by the next
+perceived one. So while the ``simworld`` liveliness token is alive, a move places the object in
+the simulated world (the ``sim/world/set`` queryable); the synthetic camera renders its marker
+there, perception measures it and publishes the scene, and the engine adapts. :func:`place`
 returns once the engine's scene holds the object within :data:`TOLERANCE_M` and
 :data:`TOLERANCE_RAD` of the requested pose (the camera adds ~0.1–1 mm of error), or once
 perception reports it lost after the move (placed out of the camera's view: the engine then keeps
@@ -16,16 +16,16 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-import zenoh
 
 from shared.contract.messages import ReferenceEntry, SceneUpdate
-from shared.contract.session import request
-from shared.contract.topics import Topics
 
-from .console import UsageError
+from .errors import Timeout, UnknownName
+
+if TYPE_CHECKING:
+    from .link import Link
 
 #: How close the perceived pose must come to the requested one [m], [rad].
 TOLERANCE_M = 0.005
@@ -44,15 +44,15 @@ class Placed(NamedTuple):
     lost: tuple[str, ...]
 
 
-def running(session: zenoh.Session, topics: Topics, timeout_s: float = 1.0) -> bool:
+def running(link: Link, timeout_s: float = 1.0) -> bool:
     """Whether a simulated world (perception with the synthetic source) is alive."""
-    replies = session.liveliness().get(topics.alive("simworld"), timeout=timeout_s)
+    replies = link.session.liveliness().get(link.topics.alive("simworld"), timeout=timeout_s)
     return any(reply.ok is not None for reply in replies)
 
 
-def world(session: zenoh.Session, topics: Topics, timeout_s: float) -> SceneUpdate:
-    """The simulated world now: every placed object's pose."""
-    return request(session, topics.sim_world(), None, SceneUpdate, timeout_s)
+def world(link: Link, timeout_s: float | None = None) -> SceneUpdate:
+    """The simulated world now: every placed object's true pose."""
+    return link.request(link.topics.sim_world(), None, SceneUpdate, timeout_s)
 
 
 def _error(engine: SceneUpdate, want: ReferenceEntry) -> tuple[float, float]:
@@ -65,11 +65,7 @@ def _error(engine: SceneUpdate, want: ReferenceEntry) -> tuple[float, float]:
 
 
 def place(
-    session: zenoh.Session,
-    topics: Topics,
-    refs: Sequence[ReferenceEntry],
-    engine: SceneUpdate,
-    timeout_s: float,
+    link: Link, refs: Sequence[ReferenceEntry], engine: SceneUpdate, timeout_s: float
 ) -> Placed:
     """Place ``refs`` in the simulated world and wait until the engine's scene follows.
 
@@ -80,12 +76,12 @@ def place(
     known = [r.id for r in engine.objects]
     for ref in refs:
         if ref.id not in known:
-            raise UsageError(f"{ref.id!r} is not in the engine's scene (known: {', '.join(known)})")
+            raise UnknownName("reference", ref.id, known)
     update = SceneUpdate(references=tuple(refs), source_time=time.time(), seq=0)
-    request(session, topics.sim_world_set(), update, SceneUpdate, timeout_s)
+    link.request(link.topics.sim_world_set(), update, SceneUpdate, timeout_s)
     deadline = time.monotonic() + timeout_s
     while True:
-        now = request(session, topics.engine_scene(), None, SceneUpdate, timeout_s)
+        now = link.request(link.topics.engine_scene(), None, SceneUpdate, timeout_s)
         after = now.source_time >= update.source_time
         lost = tuple(r.id for r in refs if after and r.id in {o.id for o in now.lost})
         errors = [_error(now, ref) for ref in refs if ref.id not in lost]
@@ -94,9 +90,9 @@ def place(
         if worst_m <= TOLERANCE_M and worst_rad <= TOLERANCE_RAD:
             return Placed(now, worst_m, worst_rad, lost)
         if time.monotonic() > deadline:
-            raise UsageError(
+            raise Timeout(
                 f"moved in the simulated world, but the engine's scene did not follow within "
-                f"{timeout_s} s (off by {worst_m * 1000:.1f} mm, {math.degrees(worst_rad):.1f} "
-                "deg): out of the camera's view? (pbd status)"
+                f"{timeout_s:g} s (off by {worst_m * 1000:.1f} mm, "
+                f"{math.degrees(worst_rad):.1f} deg): out of the camera's view? (pbd status)"
             )
         time.sleep(_POLL_S)
