@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
+import zenoh
 from numpy.typing import ArrayLike
 
 from shared.contract.codec import encode
@@ -85,12 +86,7 @@ class SceneControl:
         orientation. The other objects stay where they are. :class:`UnknownName` for an
         object the scene does not have."""
         position = _finite(xyz, 3, "xyz")
-        if quat is not None:
-            orientation = _finite(quat, 4, "quat")
-        elif rpy_deg is not None:
-            orientation = quat_from_rpy(*(math.radians(a) for a in _finite(rpy_deg, 3, "rpy")))
-        else:
-            orientation = None
+        orientation = _orientation(rpy_deg, quat)
         wait = self._link.wait_s(timeout_s)
         current = self.show(wait)
         simulated = simulation.running(self._link)
@@ -150,6 +146,18 @@ class SceneControl:
             demo.references, time.time(), current.seq + 1, current.robot_start, current.obstacles
         )
         return self._publish(msg, wait, ())
+
+    def stream(self, timeout_s: float | None = None) -> SceneStream:
+        """A publisher of scene updates at the caller's pace (30 Hz from a script): each
+        :meth:`SceneStream.move` sends at once and does not wait for the engine, which adapts
+        to the newest (latest wins). It publishes the scene itself, also while a simulated
+        camera runs (the camera then publishes again only when it sees an object move: put
+        what you moved back where the camera sees it, as the circle example does). Close it
+        (``with``), or the cell does."""
+        wait = self._link.wait_s(timeout_s)
+        stream = SceneStream(self._link, self.show(wait), wait)
+        self._link.track(stream)
+        return stream
 
     def _place(
         self,
@@ -239,3 +247,63 @@ def _bad_reference(source: str, index: int, ref_id: str, known: list[str]) -> Ex
     return FormatError(
         source, f"references[{index}].id", f"{ref_id!r} {did_you_mean(ref_id, known)}"
     )
+
+
+class SceneStream:
+    """Scene updates sent as fast as the caller moves objects (see :meth:`SceneControl.stream`).
+
+    Each update holds every object of the scene it started from, with the moves so far; its
+    ``seq`` counts on from that scene's, its ``source_time`` is the moment of the call.
+    """
+
+    def __init__(self, link: Link, scene: SceneUpdate, timeout_s: float) -> None:
+        self._link = link
+        self.scene = scene  # the last sent (at first: the engine's)
+        publisher = link.session.declare_publisher(link.topics.scene_update())
+        self._publisher: zenoh.Publisher | None = publisher
+        deadline = time.monotonic() + timeout_s
+        # A new publisher is routed to the engine's subscriber after ~0.2 s; before, a put is lost.
+        while not has_subscribers(publisher):
+            if time.monotonic() > deadline:
+                self.close()
+                key = link.topics.scene_update()
+                raise link.unavailable(f"no engine subscribes to {key} (is make up running?)")
+            time.sleep(_POLL_S)
+
+    def move(
+        self,
+        ref: str,
+        xyz: ArrayLike,
+        *,
+        rpy_deg: ArrayLike | None = None,
+        quat: ArrayLike | None = None,
+    ) -> SceneUpdate:
+        """Send the scene with ``ref`` at ``xyz`` [m] (world frame), turned to ``quat`` (xyzw)
+        or ``rpy_deg`` [deg] (neither: as it was); returns the update sent."""
+        if self._publisher is None:
+            raise ClientError("scene stream: closed")
+        self.scene = _moved(self.scene, ref, _finite(xyz, 3, "xyz"), _orientation(rpy_deg, quat))
+        self._publisher.put(encode(self.scene))
+        return self.scene
+
+    def close(self) -> None:
+        """Stop publishing (idempotent)."""
+        if self._publisher is not None:
+            self._publisher.undeclare()  # type: ignore[no-untyped-call]
+            self._publisher = None
+            self._link.untrack(self)
+
+    def __enter__(self) -> SceneStream:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def _orientation(rpy_deg: ArrayLike | None, quat: ArrayLike | None) -> np.ndarray | None:
+    """The quaternion (xyzw) of ``quat`` or of ``rpy_deg`` [deg]; None for neither."""
+    if quat is not None:
+        return _finite(quat, 4, "quat")
+    if rpy_deg is not None:
+        return quat_from_rpy(*(math.radians(a) for a in _finite(rpy_deg, 3, "rpy")))
+    return None
