@@ -57,6 +57,10 @@ COMMANDS: dict[str, Entry] = {
     "watch": Entry(
         "shared.cli.watch", "print the engine's adapted trajectories and status as they arrive"
     ),
+    "trajectory": Entry(
+        "shared.cli.trajectory",
+        "export the engine's current trajectory (JSON, CSV) or plot it against the demonstration",
+    ),
     "status": Entry("shared.cli.status", "list the live services and the engine's status"),
     "perceive": Entry(
         "shared.cli.perceive",

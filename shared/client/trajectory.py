@@ -16,7 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.contract.lineage import trajectory_digest
-from shared.contract.messages import AdaptedTrajectory, ReferenceEntry, ReferenceState
+from shared.contract.messages import (
+    AdaptedTrajectory,
+    DemonstrationMsg,
+    ReferenceEntry,
+    ReferenceState,
+)
 
 Array = NDArray[np.float64]
 
@@ -111,6 +116,32 @@ class Trajectory:
     def latency_s(self) -> float | None:
         """Arrival − the scene's observation time [s], None when it was asked for."""
         return None if self.arrived is None else self.arrived - self.message.source_time
+
+    def as_demonstration(self, references: tuple[ReferenceEntry, ...] = ()) -> DemonstrationMsg:
+        """This trajectory as a demonstration (version 0: not stored), with ``references``
+        (e.g. the scene's objects it was adapted to) and its extras: ``pbd trajectory export``
+        writes it as ``pbd.demonstration/1``, and ``cell.demos.put`` would store it."""
+        return DemonstrationMsg(
+            name=self.demo_name,
+            times=self.times,
+            poses=self.poses,
+            references=references,
+            gripper=self.gripper,
+            extras=self.extras,
+        )
+
+    def to_csv(self) -> str:
+        """CSV ``t,x,y,z,qx,qy,qz,qw[,gripper]`` (the columns ``pbd guide`` and ``pbd adapt``
+        read), floats written so that they read back exactly."""
+        gripper = self.gripper
+        header = "t,x,y,z,qx,qy,qz,qw" + (",gripper" if gripper is not None else "")
+        rows = [header]
+        for i, t in enumerate(self.times):
+            values = [float(t), *(float(v) for v in self.poses[i])]
+            if gripper is not None:
+                values.append(float(gripper[i]))
+            rows.append(",".join("" if v != v else repr(v) for v in values))  # NaN: empty cell
+        return "\n".join(rows) + "\n"
 
     @cached_property
     def digest(self) -> str:

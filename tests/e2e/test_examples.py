@@ -8,21 +8,20 @@ import os
 import re
 import subprocess
 import sys
-from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
-from launched_stack import Up, launched
+from launched_stack import Up
 from service_procs import REPO
 
 EXAMPLES = REPO / "examples"
 RUN_TIMEOUT_S = 120.0  # [s] a fresh interpreter and a motion of a few seconds on a busy machine
 
 
-@pytest.fixture(scope="module")
-def stack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Up]:
-    with launched(tmp_path_factory.mktemp("examples") / "recordings") as up:
-        yield up
+@pytest.fixture
+def stack(shared_stack: Up) -> Up:
+    """The launched stack the e2e tests share (tests/e2e/conftest.py)."""
+    return shared_stack
 
 
 def run_example(up: Up, script: str, *args: str) -> str:

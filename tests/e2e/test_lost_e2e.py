@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
-from launched_stack import TOPICS, launched, watching
+from launched_stack import TOPICS, Up, watching
 from service_procs import REPO, wait_until
 
 from shared.cli.main import main as pbd
@@ -29,9 +29,12 @@ AGO = r"\d+\.\d s ago"
 
 
 def test_a_lost_cup_stops_and_refuses_the_execution_and_a_cup_seen_again_executes(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    shared_stack: Up, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    with launched(tmp_path / "recordings") as up, watching(up) as (session, _):
+    # The stack the e2e tests share: pick_place loaded, the cup in view wherever the examples
+    # left it (the examples run first); this test too leaves it in view.
+    with watching(shared_stack) as (session, _):
+        up = shared_stack
         # A loaded machine (five interpreters on two cores) may take more than the default 1 s.
         hub = ["--connect", up.endpoint, "--connect-timeout", "10"]
         try:

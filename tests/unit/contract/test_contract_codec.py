@@ -124,7 +124,15 @@ EXAMPLES: list[Any] = [
         command_seq=7,
         errors={"infeasible": 1},
     ),
-    RobotStatus("idle", T0, "mock", teaching="wipe", error="demo 'x': 3 unreachable"),
+    RobotStatus(
+        "idle",
+        T0,
+        "mock",
+        teaching="wipe",
+        error="demo 'x': 3 unreachable",
+        error_time=T0,
+        clearances={"box": 0.26, "shelf": -0.001},
+    ),
     TeachStart("wipe", (ReferenceEntry("cup", random_poses(1)[0], 0.04),), T0),
 ]
 
