@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 from collections.abc import Sequence
 from typing import NoReturn
 
@@ -61,14 +62,34 @@ def _silence_stdout() -> None:
     os.dup2(devnull, sys.stdout.fileno())
 
 
+def _since_start_s() -> float:
+    """Seconds since this process started [s], from Linux's /proc (both clocks count from
+    boot, in 10 ms ticks); 0 where that cannot be read."""
+    try:
+        with open("/proc/self/stat") as stat, open("/proc/uptime") as uptime:
+            # Field 22 is the start time in clock ticks; fields 3… follow the ")" of the name.
+            start_ticks = int(stat.read().rsplit(")", 1)[1].split()[19])
+            up_s = float(uptime.read().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 0.0
+    return max(0.0, up_s - start_ticks / os.sysconf("SC_CLK_TCK"))
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run ``pbd`` with ``argv`` (default: the process's arguments) and return the exit status."""
+    """Run ``pbd`` with ``argv`` (default: the process's arguments) and return the exit status.
+
+    ``args.started`` is when the command started (monotonic [s]): for the process's own
+    command line its start, so that the interpreter's start and the imports count against a
+    ``--timeout`` (``pbd watch --timeout 3`` from a shell ends ~3 s after it began); for an
+    ``argv`` given by a caller, the call."""
+    started = time.monotonic() - (_since_start_s() if argv is None else 0.0)
     # Before any command module imports rerun, which reads it then (RUST_LOG_DEFAULT says why).
     os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)
     words = sys.argv[1:] if argv is None else argv
     parser = build_parser(_chosen(words))
     try:
         args = parser.parse_args(words)
+        args.started = started
         if args.command is None:
             names = ", ".join(COMMANDS)
             raise UsageError(f"a command is required ({names}); see 'pbd --help'")

@@ -4,13 +4,12 @@ Prints one line per adapted trajectory (iteration, energy, residual, converged, 
 time − the scene's observation time) and one per change of the engine's status. It starts with
 the engine's current trajectory (asked on the trajectory's key), so ``--until-converged`` after
 ``pbd scene move`` ends as soon as the moved scene converged, even if that happened first.
-``--timeout S`` ends it S seconds after the process started.
+``--timeout S`` ends it S seconds after ``pbd`` started (the process, from a shell).
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import queue
 import time
 
@@ -103,24 +102,11 @@ def _watch(args: argparse.Namespace, deadline: float | None) -> bool:
     return not (args.once or args.until_converged)
 
 
-def _since_start_s() -> float:
-    """Seconds since this process started [s] (its imports and the interpreter's start count
-    against ``--timeout``: a script's ``pbd watch --timeout 3`` ends ~3 s after it ran it).
-
-    Read from Linux's /proc (both clocks count from boot, in 10 ms ticks); 0 elsewhere."""
-    try:
-        with open("/proc/self/stat") as stat, open("/proc/uptime") as uptime:
-            # Field 22 is the start time in clock ticks; fields 3… follow the ")" of the name.
-            start_ticks = int(stat.read().rsplit(")", 1)[1].split()[19])
-            up_s = float(uptime.read().split()[0])
-    except (OSError, ValueError, IndexError):
-        return 0.0
-    return max(0.0, up_s - start_ticks / os.sysconf("SC_CLK_TCK"))
-
-
 def run(args: argparse.Namespace) -> int:
     """Print events until done (``--once``/``--until-converged``), timeout or Ctrl-C."""
-    deadline = None if args.timeout is None else time.monotonic() + args.timeout - _since_start_s()
+    # From the start of the command (pbd's main: the process's start), not of this function.
+    started = getattr(args, "started", time.monotonic())
+    deadline = None if args.timeout is None else started + args.timeout
     if _watch(args, deadline):
         return 0
     what = "trajectory" if args.once else "converged trajectory"

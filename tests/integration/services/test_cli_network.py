@@ -108,7 +108,12 @@ def test_demo_import_list_show_export_round_trip(
     assert [dict(e) for e in back.extras] == [dict(e) for e in original.extras]
     assert pbd(stack, "demo", "show", "nothing") == 2
     err = capsys.readouterr().err
-    assert err == "pbd: error: not_found: demonstration 'nothing' has no live version\n"
+    assert err == "pbd: error: demonstration 'nothing': not known; (known: trip)\n"
+    assert pbd(stack, "engine", "load", "tirp") == 2
+    err = capsys.readouterr().err
+    assert (
+        err == "pbd: error: demonstration 'tirp': not known; did you mean 'trip'? (known: trip)\n"
+    )
 
 
 def test_engine_load_then_move_and_watch_until_converged(
@@ -170,7 +175,7 @@ def test_scene_move_of_an_unknown_reference_is_one_line(
     load_example(stack, capsys)
     assert pbd(stack, "scene", "move", "mug", "--xyz", "0", "0", "0") == 2
     err = capsys.readouterr().err
-    assert err == "pbd: error: REF: 'mug' is not in the scene (known: cup, tray)\n"
+    assert err == "pbd: error: reference 'mug': not known; (known: cup, tray)\n"
 
 
 def test_watch_gives_up_after_its_timeout_with_status_1(
