@@ -55,7 +55,7 @@ from shared.contract.messages import (
     RobotState,
     SceneUpdate,
 )
-from shared.engine.equilibrium import solve_equilibrium
+from shared.engine.equilibrium import SolveReport, solve_equilibrium
 from shared.engine.errors import EngineError, InvalidDemonstration, InvalidParameters
 from shared.engine.params import EngineParams
 from shared.engine.pose import quat_angle
@@ -97,6 +97,7 @@ class _Loaded:
     scene: SceneUpdate | None = None  # the last applied update, None: the demonstrated scene
     start: Array | None = None  # the robot start in use (scene's or robot's), None: demonstrated
     solve_pending: bool = False
+    solved: SolveReport | None = None  # the direct solve of ``scene`` (solve mode), None: none
     exhausted: bool = False  # max_steps ran out before convergence
     loaded_at: float = field(default_factory=time.time)
     spans: dict[str, Span] = field(default_factory=dict)  # the references it rests on
@@ -295,6 +296,7 @@ class EngineCore:
         lo.sim.set_scene(scene_from_msg(scene))
         lo.scene, lo.start, lo.checkpoint = msg, start, before
         lo.solve_pending = self.mode == "solve"
+        lo.solved = None
         lo.exhausted = False
         self.revision += 1
 
@@ -331,7 +333,8 @@ class EngineCore:
             return 0
         if lo.solve_pending:
             lo.solve_pending = False
-            solve_equilibrium(lo.sim)  # not converged: the simulation below continues from it
+            # Not converged: the simulation below continues from it.
+            lo.solved = solve_equilibrium(lo.sim)
             if not finite(lo.sim):
                 self._diverged(lo)
                 return 0
@@ -446,6 +449,8 @@ class EngineCore:
             gripper=sim.demonstration.gripper,
             obstacles=lo.scene.obstacles,
             references=self.reference_states(),
+            solve_iterations=None if lo.solved is None else lo.solved.iterations,
+            solve_seconds=None if lo.solved is None else lo.solved.seconds,
         )
         return self.lineage.stamp(msg, (lo.msg.name, lo.msg.version, lo.loaded_at))
 

@@ -45,10 +45,16 @@ def trajectory_line(traj: Trajectory) -> str:
     msg = traj.message
     state = "converged" if msg.converged else "adapting"
     latency = "current" if traj.latency_s is None else f"latency {traj.latency_s * 1000.0:.1f} ms"
-    return (
-        f"trajectory {msg.demo_name} scene {msg.scene_seq}: {state}, iteration {msg.iteration}, "
-        f"energy {msg.energy:.3g} J, residual {msg.residual:.3g}, {latency}"
-    )
+    if msg.solve_iterations is not None and msg.iteration == 0:
+        # Solve mode's answer: the direct solver's figures, not the RK4 step's (which are 0).
+        seconds = msg.solve_seconds or 0.0
+        work = (
+            f"solved in {msg.solve_iterations} Newton iterations, {seconds * 1000.0:.1f} ms, "
+            f"residual {msg.residual:.3g}"
+        )
+    else:
+        work = f"iteration {msg.iteration}, energy {msg.energy:.3g} J, residual {msg.residual:.3g}"
+    return f"trajectory {msg.demo_name} scene {msg.scene_seq}: {state}, {work}, {latency}"
 
 
 def status_lines(msg: EngineStatus) -> list[str]:

@@ -267,10 +267,18 @@ class AdaptedTrajectory:
     # The references it rests on and their states: the robot refuses to rest a motion on a lost
     # or stale one. Empty from senders that predate the field.
     references: tuple[ReferenceState, ...] = ()
+    # The direct solver's figures for this scene (solve mode; None in simulate mode and from
+    # engines that predate them): its Newton iterations and wall time [s].
+    solve_iterations: int | None = None
+    solve_seconds: float | None = None
 
     def __post_init__(self) -> None:
         _set(self, "demo_name", f.name(self.demo_name, "demo_name"))
         _trajectory(self, self.times, self.poses, self.gripper)
+        if self.solve_iterations is not None:
+            _set(self, "solve_iterations", f.integer(self.solve_iterations, "solve_iterations"))
+        if self.solve_seconds is not None:
+            _set(self, "solve_seconds", f.real(self.solve_seconds, "solve_seconds", minimum=0.0))
         obstacles = f.records(self.obstacles, ReferenceEntry, "obstacles", most=MAX_OBSTACLES)
         _set(self, "obstacles", obstacles)
         refs = f.records(self.references, ReferenceState, "references", most=MAX_REFERENCES)
