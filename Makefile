@@ -80,15 +80,15 @@ replay: $(STAMP) ## Open a recorded run in the Rerun viewer (RUN=<run-id>; defau
 	@$(BIN)/python -m services.launcher.replay $(if $(RUN),--run $(RUN))
 
 # The headless viewer renders through Vulkan: on a machine without a GPU, Mesa's software driver.
-shots-deps: ## Install what make shots and make render need (root, Debian: mesa-vulkan-drivers, chromium; ~1.5 min)
-	@test "$$(id -u)" = 0 || { echo "shots-deps: run as root (apt-get install mesa-vulkan-drivers chromium)"; exit 1; }
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers chromium \
-		|| { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers chromium; }
+shots-deps: ## Install what make shots and make render need (root, Debian: mesa-vulkan-drivers; < 1 min)
+	@test "$$(id -u)" = 0 || { echo "shots-deps: run as root (apt-get install mesa-vulkan-drivers)"; exit 1; }
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers \
+		|| { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers; }
 
 shots: $(STAMP) ## The views of a run as PNGs in recordings/<run-id>/shots/, no display needed (RUN=<run-id>; default: the newest)
 	@$(BIN)/python -m services.launcher.shots $(if $(RUN),--run $(RUN))
 
-render: $(STAMP) $(KERNELS) ## The rendering checks: make shots on known runs, the web viewer in headless Chromium (~2 min)
+render: $(STAMP) $(KERNELS) ## The rendering checks: make shots on two known runs (~2 min)
 	$(BIN)/pytest tests/render
 
 pictures: $(STAMP) $(KERNELS) ## Re-make docs/images/ from a scripted run of the README (~4 min)
