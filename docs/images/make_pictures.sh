@@ -13,7 +13,7 @@ export PBD_CONNECT=tcp/127.0.0.1:$PORT
     > "$ROOT/up.out" 2>&1 &
 LAUNCHER=$!
 trap 'kill -INT $LAUNCHER 2>/dev/null || true' EXIT
-for _ in $(seq 300); do grep -q "launcher  | up: " "$ROOT/up.out" && break; sleep 1; done
+for _ in $(seq 600); do grep -q "launcher  | up: " "$ROOT/up.out" && break; sleep 1; done
 grep -q "launcher  | up: " "$ROOT/up.out" || { tail -20 "$ROOT/up.out"; exit 1; }
 $PBD scene move cup --xyz 0.59 -0.03 0.045 --rpy 0 0 120
 $PBD watch --until-converged --timeout 30
