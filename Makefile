@@ -103,6 +103,9 @@ bench: $(STAMP) ## Benchmarks: prints a table and writes recordings/bench/*.json
 
 # The runs behind docs/evaluation.md (A-K there), into recordings/eval/<run>/.
 EVAL := recordings/eval
+# The parameter set with bending terms and reaches from the closest approach (docs/evaluation.md,
+# "Reach and curvature"), chosen on users 1-5; runs L-Q.
+CURVED := --kbend 1e5 --psi-from closest --kref 300 --psi-power 6
 PBD := $(BIN)/pbd
 eval: $(STAMP) ## Every run of docs/evaluation.md into recordings/eval/ (RAIL=DIR adds the RAIL runs; ~30 min)
 	$(PBD) eval synthetic --per-series 20 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/A-synthetic-full
@@ -110,6 +113,8 @@ eval: $(STAMP) ## Every run of docs/evaluation.md into recordings/eval/ (RAIL=DI
 	$(PBD) eval synthetic --per-series 5 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/C-synthetic-5
 	$(PBD) eval synthetic --per-series 2 --seed 0 --methods particles --engine-method simulate -o $(EVAL)/D-synthetic-simulate2
 	$(PBD) eval experiment2 --record -o $(EVAL)/I-experiment2
+	$(PBD) eval synthetic --per-series 5 --seed 1 --methods particles identity laplacian $(CURVED) -o $(EVAL)/N-curved-synthetic-seed1
+	$(PBD) eval synthetic --per-series 5 --seed 0 --methods particles $(CURVED) -o $(EVAL)/O-curved-synthetic-seed0
 ifdef RAIL
 	$(PBD) eval rail --data $(RAIL) --task REACHING --within-user -o $(EVAL)/E-rail-reaching
 	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user -o $(EVAL)/F-rail-pushing
@@ -117,6 +122,14 @@ ifdef RAIL
 	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user --across-groups -o $(EVAL)/H-target-pushing
 	$(PBD) eval rail --data $(RAIL) --task REACHING --methods particles identity rigid laplacian -o $(EVAL)/J-rail-reaching-all-users
 	$(PBD) eval rail --data $(RAIL) --task PUSHING --methods particles identity rigid laplacian -o $(EVAL)/K-rail-pushing-all-users
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user --across-groups --methods dmp -o $(EVAL)/H-dmp-pushing
+	$(PBD) eval rail --data $(RAIL) --task REACHING --within-user --across-groups --methods particles identity laplacian $(CURVED) --worst 3 -o $(EVAL)/L-curved-reaching
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --within-user --across-groups --methods particles identity laplacian $(CURVED) --worst 3 -o $(EVAL)/M-curved-pushing
+	for task in REACHING PUSHING; do for half in "1 2 3 4 5" "6 7 8 9 10"; do \
+		$(PBD) eval rail --data $(RAIL) --task $$task --within-user --across-groups --users $$half \
+			--methods particles dmp $(CURVED) -o $(EVAL)/R-curved-$$task-users-$${half// /-}; done; done
+	$(PBD) eval rail --data $(RAIL) --task REACHING --methods particles $(CURVED) -o $(EVAL)/P-curved-reaching-all-users
+	$(PBD) eval rail --data $(RAIL) --task PUSHING --methods particles $(CURVED) -o $(EVAL)/Q-curved-pushing-all-users
 else
 	@echo "RAIL runs skipped: make eval RAIL=path/to/rail (the folder holding REACHING/ and PUSHING/)"
 endif

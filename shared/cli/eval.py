@@ -35,8 +35,16 @@ from shared.evaluation.methods import (
     build_method,
 )
 from shared.evaluation.progress import ProgressBar
-from shared.evaluation.protocol import Item, PairFilter, limit_per_group, pairs, run_protocol
-from shared.evaluation.report import write_report
+from shared.evaluation.protocol import (
+    Item,
+    PairFilter,
+    PairResult,
+    limit_per_group,
+    pairs,
+    run_protocol,
+)
+from shared.evaluation.report import write_json, write_report
+from shared.evaluation.worst import draw_worst, worse_than_identity
 
 from .console import UsageError, warn
 from .registry import Command
@@ -106,6 +114,12 @@ def _common(parser: argparse.ArgumentParser, default_output: str) -> None:
         type=positive_int,
         metavar="N",
         help="step budget of the engine's simulation",
+    )
+    parser.add_argument(
+        "--worst",
+        type=positive_int,
+        metavar="K",
+        help="draw the K worst pairs of each method (worst_<method>_<k>.png)",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -334,6 +348,9 @@ def run(args: argparse.Namespace) -> int:
     results = run_protocol(items, methods, pair_filter, progress)
     parameters["wall_seconds"] = time.perf_counter() - t0
     summaries = write_report(folder, results, [m.name for m in methods], _groups(items), parameters)
+    if args.worst:
+        draw_worst(folder, items, methods, results, args.worst)
+    _report_identity(folder, results, [m.name for m in methods])
     for name, summary in summaries.items():
         if summary["failed"]:
             warn(f"{name}: {summary['failed']} of {summary['pairs']} cases failed (see pairs.csv)")
@@ -342,6 +359,25 @@ def run(args: argparse.Namespace) -> int:
         print(_one_line(summary))
     print(f"results in {folder}")
     return 0
+
+
+def _report_identity(folder: Path, results: list[PairResult], names: list[str]) -> None:
+    """With the identity baseline in the run: the pairs where another method is more than 10 %
+    worse than no adaptation, into ``worse_than_identity.json``, and one line per method."""
+    if "identity" not in names:
+        return
+    report: dict[str, object] = {}
+    for name in names:
+        if name == "identity":
+            continue
+        worse = worse_than_identity(results, name)
+        report[name] = [
+            {"output": r.output, "input": r.input, "msd": r.msd, "r2": r.r2,
+             "identity_msd": b.msd, "identity_r2": b.r2}
+            for r, b in worse
+        ]  # fmt: skip
+        print(f"{name}: {len(worse)} pairs more than 10 % worse than identity (MSD or R²)")
+    write_json(folder / "worse_than_identity.json", report)
 
 
 def _one_line(summary: dict[str, object]) -> str:
