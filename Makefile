@@ -107,7 +107,7 @@ EVAL := recordings/eval
 # "Reach and curvature"), chosen on users 1-5; runs L-Q.
 CURVED := --kbend 1e5 --psi-from closest --kref 300 --psi-power 6
 PBD := $(BIN)/pbd
-eval: $(STAMP) ## Every run of docs/evaluation.md into recordings/eval/ (RAIL=DIR adds the RAIL runs; ~30 min)
+eval: $(STAMP) ## Every run of docs/evaluation.md into recordings/eval/ (RAIL=DIR adds the RAIL runs; ~45 min)
 	$(PBD) eval synthetic --per-series 20 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/A-synthetic-full
 	$(PBD) eval synthetic --per-series 5 --seed 0 --methods dmp -o $(EVAL)/B-synthetic-dmp5
 	$(PBD) eval synthetic --per-series 5 --seed 0 --methods particles identity rigid laplacian -o $(EVAL)/C-synthetic-5
