@@ -13,7 +13,7 @@ STAMP := $(VENV)/.installed
 # a unit worker's start-up).
 unexport PYTHONDONTWRITEBYTECODE
 
-.PHONY: help venv test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs \
+.PHONY: help venv franka test-hw-sim lock-franka test soak test-hosts unit integration e2e lint types bench eval lock clean up down logs replay certs \
 	shots shots-deps render pictures
 
 help: ## List the targets
@@ -30,6 +30,15 @@ $(STAMP): requirements.lock pyproject.toml
 	@touch $(STAMP)
 
 venv: $(STAMP) ## Create or refresh .venv (also done by every target that needs it)
+
+# The optional group .[franka] (franky-control, franky-sim and MuJoCo, ~650 MB) on top of the lock,
+# for BACKEND=franka and make test-hw-sim; requirements.lock's pins constrain what it brings.
+FRANKA := $(VENV)/.franka
+$(FRANKA): $(STAMP) requirements-franka.lock
+	$(BIN)/pip install --quiet -r requirements-franka.lock -c requirements.lock
+	@touch $(FRANKA)
+
+franka: $(FRANKA) ## Install the optional Franka group (.[franka] from requirements-franka.lock) into .venv
 
 # The engine's compiled kernels, into numba's disk cache (shared/engine/__pycache__) whenever their
 # source changes: make up's engine then loads them in a second or two instead of compiling them.
@@ -53,6 +62,9 @@ e2e: $(STAMP) $(KERNELS) ## End-to-end tests: the launched stack driven by pbd
 soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~8 min on an idle 2-core machine): kills, store crashes, 1 kHz scenes, fuzzing
 	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
+test-hw-sim: $(FRANKA) $(KERNELS) ## The franka backend against franky-sim (the libfranka protocol from MuJoCo) on loopback: contract, execution, teaching
+	$(BIN)/pytest tests/hwsim
+
 test-hosts: $(STAMP) ## Three hosts in network namespaces (root): TLS, a scene move executed, a pulled cable (PLAIN=1: plain TCP)
 	$(if $(PLAIN),PBD_HOSTS_PLAIN=1) $(BIN)/pytest tests/hosts -s
 
@@ -66,9 +78,9 @@ types: $(STAMP) ## mypy (strict)
 # Identities of `make up SECURE=1` (pbd secure init; docs/security.md). Not committed.
 IDENTITIES := recordings/identities
 
-up: $(STAMP) $(KERNELS) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control)
+up: $(STAMP) $(KERNELS) $(if $(filter franka,$(BACKEND)),$(FRANKA)) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control), ARM=fr3|panda|ur5e|PATH.urdf, BACKEND=franka ROBOT_IP=IP (a Franka arm)
 	$(if $(SECURE),@test -f $(IDENTITIES)/ca.pem || $(BIN)/pbd secure init --dir $(IDENTITIES))
-	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES))
+	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES)) $(if $(BACKEND),--robot-backend $(BACKEND)) $(if $(ROBOT_IP),--robot-ip $(ROBOT_IP)) $(if $(ARM),--arm $(ARM))
 
 certs: $(STAMP) ## A local CA and one identity per service and the operator in recordings/identities (FORCE=1 replaces them)
 	$(BIN)/pbd secure init --dir $(IDENTITIES) $(if $(FORCE),--force)
@@ -142,6 +154,14 @@ lock: ## Re-resolve requirements.lock from pyproject.toml (needs the package ind
 	  /tmp/pbd-lock/bin/pip freeze --exclude-editable; \
 	  echo '# build tools for the editable install of the project itself'; \
 	  echo 'setuptools==80.9.0'; echo 'wheel==0.45.1' ) > requirements.lock
+
+lock-franka: ## Re-resolve requirements-franka.lock from pyproject.toml's franka group (needs the package index)
+	rm -rf /tmp/pbd-lock-franka && $(PYTHON) -m venv /tmp/pbd-lock-franka
+	/tmp/pbd-lock-franka/bin/pip install --quiet -r requirements.lock -e '.[franka]'
+	( echo '# The optional group `.[franka]` (pyproject.toml): what it adds on top of requirements.lock'; \
+	  echo '# (Python 3.11, Linux x86_64). `make franka` installs it into .venv; `make lock-franka` re-resolves it.'; \
+	  /tmp/pbd-lock-franka/bin/pip freeze --exclude-editable | $(PYTHON) -c 'import sys; base = {l.split("==")[0].lower() for l in open("requirements.lock") if "==" in l}; sys.stdout.writelines(l for l in sys.stdin if l.split("==")[0].lower() not in base)' \
+	  ) > requirements-franka.lock
 
 clean: ## Remove .venv and caches
 	rm -rf $(VENV) .mypy_cache .pytest_cache .ruff_cache

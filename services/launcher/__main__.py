@@ -1,5 +1,6 @@
 """``python -m services.launcher [--endpoint E] [--recordings DIR] [--run-id ID]
-[--viewer HOST:PORT] [--engine-mode simulate|solve] [--identities DIR]`` (``make up``),
+[--viewer HOST:PORT] [--engine-mode simulate|solve] [--identities DIR] [--robot-backend NAME]
+[--robot-ip IP] [--arm NAME|PATH.urdf]`` (``make up``),
 ``--down``."""
 
 from __future__ import annotations
@@ -29,6 +30,8 @@ from shared.recording.segments import (
     PolicyError,
     SegmentPolicy,
 )
+from shared.robot import BACKENDS, RobotModelError
+from shared.robot.arms import arm_choice
 from shared.security.identity import Identity, SecurityError
 
 from .launcher import SECURE_ENDPOINT, LaunchConfig, run
@@ -87,6 +90,19 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
         help="override the engine's --mode (make up MODE=simulate records every RK4 step)",
     )
     parser.add_argument(
+        "--robot-backend",
+        metavar="NAME",
+        help="the robot's driver backend instead of the manifest's (make up BACKEND=franka)",
+    )
+    parser.add_argument(
+        "--robot-ip", metavar="IP", help="the arm's address (make up BACKEND=franka ROBOT_IP=...)"
+    )
+    parser.add_argument(
+        "--arm",
+        metavar="NAME|PATH.urdf",
+        help="the robot's arm model: fr3, panda, ur5e, lwr7 or a URDF file (make up ARM=fr3)",
+    )
+    parser.add_argument(
         "--recording-cap",
         type=float,
         metavar="MIB",
@@ -123,6 +139,7 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
             viewer_url(args.viewer)
         except ValueError as exc:
             parser.error(str(exc))
+    _check_robot_args(parser, args)
     endpoint = args.endpoint or (defaults.endpoint if args.identities is None else SECURE_ENDPOINT)
     recording_env = {
         name: str(value)
@@ -142,10 +159,34 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
         run_id=args.run_id or new_run_id(),
         viewer=args.viewer,
         engine_mode=args.engine_mode,
+        robot_args=_robot_args(args),
         env=recording_env,
         spares=args.spares,
     )
     return config, args.down, args.keep_runs
+
+
+def _check_robot_args(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """A usage error now, not a robot service that fails at every restart."""
+    if args.robot_backend is not None and args.robot_backend not in BACKENDS:
+        parser.error(
+            f"--robot-backend {args.robot_backend!r}: known backends: {', '.join(sorted(BACKENDS))}"
+        )
+    if args.robot_backend == "franka" and not args.robot_ip:
+        parser.error(
+            "--robot-backend franka needs --robot-ip IP (make up BACKEND=franka ROBOT_IP=...)"
+        )
+    if args.arm is not None:
+        try:
+            arm_choice(args.arm)
+        except RobotModelError as exc:
+            parser.error(str(exc))
+
+
+def _robot_args(args: argparse.Namespace) -> tuple[str, ...]:
+    """The robot's overriding options of ``make up BACKEND=... ROBOT_IP=... ARM=...``."""
+    pairs = (("--backend", args.robot_backend), ("--robot-ip", args.robot_ip), ("--arm", args.arm))
+    return tuple(item for flag, value in pairs if value for item in (flag, value))
 
 
 def _running_pid(pid_file: Path) -> int | None:

@@ -70,6 +70,9 @@ class LaunchConfig:
             manifest; None gives ``""`` (record to files only).
         engine_mode: overrides the engine's ``--mode`` (``make up MODE=simulate``); None keeps
             the manifest's.
+        robot_args: appended to the robot's arguments, where the last of a repeated option wins
+            (``make up BACKEND=franka ROBOT_IP=... ARM=fr3``: ``--backend``, ``--robot-ip``,
+            ``--arm``).
         identities: the directory of ``pbd secure init`` (``make up SECURE=1``): every process
             gets ``--identity <identities>/<name>``, the setup commands and the launcher's own
             session the operator's; None: plain TCP as before.
@@ -88,6 +91,7 @@ class LaunchConfig:
     run_id: str = field(default_factory=new_run_id)
     viewer: str | None = None
     engine_mode: str | None = None
+    robot_args: tuple[str, ...] = ()
     identities: Path | None = None
     env: Mapping[str, str] = field(default_factory=dict)
     spares: bool = True
@@ -183,6 +187,8 @@ class Launcher:
         args = [a.format(**values) for a in proc.args]
         if proc.name == "engine" and c.engine_mode is not None:
             args += ["--mode", c.engine_mode]  # argparse: the last --mode wins
+        if proc.name == "robot":
+            args += list(c.robot_args)
         identity = c.identity(proc.name)
         if identity is not None:
             args += ["--identity", str(identity)]

@@ -1,5 +1,5 @@
-"""``python -m services.robot [--backend sim|mock] [--connect ENDPOINT] [--follow]
-[--[no-]require-digest] …``."""
+"""``python -m services.robot [--backend sim|mock|franka] [--robot-ip IP] [--arm NAME|PATH.urdf]
+[--connect ENDPOINT] [--follow] [--[no-]require-digest] …``."""
 
 from __future__ import annotations
 
@@ -12,7 +12,15 @@ import zenoh
 from shared.contract.topics import DEFAULT_PREFIX
 from shared.recording import BUNDLED_URDF
 from shared.recording.options import add_recording_arguments, check_run_id
-from shared.robot import BACKENDS, DriverConfig, load_arm, make_driver, monotonic_clock
+from shared.robot import (
+    BACKENDS,
+    DriverConfig,
+    RobotError,
+    RobotModelError,
+    make_driver,
+    monotonic_clock,
+)
+from shared.robot.arms import ARMS, arm_choice, resolve_arm
 from shared.service.lifecycle import add_client_arguments, client_options, configure_logging
 from shared.service.runtime import run_client, serve
 
@@ -35,6 +43,25 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         description="Publish the robot's state, execute adapted trajectories, record teaching.",
     )
     parser.add_argument("--backend", choices=sorted(BACKENDS), default=d.backend)
+    parser.add_argument(
+        "--arm",
+        type=_arm,
+        default=d.arm,
+        metavar="NAME|PATH.urdf",
+        help=f"the arm model for IK, feasibility, collisions and the recording: one of "
+        f"{', '.join(sorted(ARMS))} (default {d.arm}), or a URDF file",
+    )
+    parser.add_argument(
+        "--tool-frame",
+        default=d.tool_frame,
+        metavar="FRAME",
+        help=f"the model's tool frame (default {d.tool_frame}; every bundled arm has one)",
+    )
+    parser.add_argument(
+        "--robot-ip",
+        metavar="IP",
+        help="the arm's address (--backend franka: the FCI address of the Franka controller)",
+    )
     add_client_arguments(parser, DEFAULT_PREFIX)
     parser.add_argument("--rate-hz", type=float, default=d.rate_hz, help="state rate [Hz]")
     parser.add_argument(
@@ -81,6 +108,9 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
             **client_options(args),
             require_digest=require_digest,
             backend=args.backend,
+            arm=args.arm,
+            tool_frame=args.tool_frame,
+            robot_ip=args.robot_ip,
             rate_hz=args.rate_hz,
             follow=args.follow,
             retime=not args.no_retime,
@@ -94,15 +124,23 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         parser.error(str(exc))
 
 
+def _arm(value: str) -> str:
+    try:
+        return arm_choice(value)
+    except RobotModelError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def run(config: RobotConfig, stop: threading.Event) -> None:
     """Serve the robot over Zenoh until ``stop`` is set."""
-    arm = load_arm()
+    arm = resolve_arm(config.arm, config.tool_frame)
     driver_config = DriverConfig(
         arm=arm,
         clock=monotonic_clock,
         q_initial=ready_joints(arm),
         watchdog_timeout=DRIVER_WATCHDOG_S,
         retime=config.retime,
+        address=config.robot_ip,
     )
     driver = make_driver(config.backend, driver_config)
 
@@ -117,13 +155,16 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         return f" at {driver.state().tool_pose.round(4).tolist()}"
 
     required = ", execute commands must name a digest" if config.require_digest else ""
-    log.info("robot: %s backend%s", config.backend, required)
+    where = f" at {config.robot_ip}" if config.robot_ip else ""
+    log.info("robot: %s backend%s, arm %s%s", config.backend, where, arm.name, required)
     run_client("robot", config, build, stop, log, ready=ready)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the robot until SIGINT or SIGTERM; returns the exit status."""
-    return serve("robot", parse_args(argv), run, log)
+    # A tool frame not in the model, an arm that does not answer or a backend whose optional
+    # dependencies are missing: one line and exit status 2, no traceback.
+    return serve("robot", parse_args(argv), run, log, refused=(RobotError,))
 
 
 if __name__ == "__main__":

@@ -13,7 +13,10 @@ class RobotConfig(ClientConfig):
     """How the robot service runs.
 
     Attributes (besides the hub options of :class:`ClientConfig`):
-        backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``).
+        backend: driver backend of :data:`shared.robot.BACKENDS` (``sim``, ``mock``, ``franka``).
+        arm: the arm model, a name of :data:`shared.robot.arms.ARMS` or a URDF path.
+        tool_frame: the model's frame the tool poses are of.
+        robot_ip: the arm's address, for a backend that talks to a real arm (``franka``).
         rate_hz: RobotState publication (and driver polling) rate [Hz].
         follow: execute every converged adapted trajectory without a command.
         retime: slow down the segments that would exceed a joint's velocity limit at the
@@ -33,6 +36,9 @@ class RobotConfig(ClientConfig):
     """
 
     backend: str = "sim"
+    arm: str = "lwr7"
+    tool_frame: str = "tcp"
+    robot_ip: str | None = None
     rate_hz: float = 100.0
     follow: bool = False
     retime: bool = True
@@ -51,3 +57,5 @@ class RobotConfig(ClientConfig):
             value = getattr(self, name)
             if not value > 0.0:
                 raise ValueError(f"{name} must be > 0, got {value!r}")
+        if self.backend == "franka" and not self.robot_ip:
+            raise ValueError("--backend franka needs the arm's address: --robot-ip IP")

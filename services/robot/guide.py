@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 
 from shared.engine.pose import quat_angle
 from shared.robot import ArmModel, InvalidTrajectory, ToolTrajectory, solve_pose
+from shared.robot.arms import ready_seed
 
 Array = NDArray[np.float64]
 
@@ -53,12 +54,12 @@ def guided(arm: ArmModel, path: ToolTrajectory, q_now: Array, tool_now: Array) -
 #: pointing down (180° about y; 180° about x would put joint 7 at its limit). The bundled arm's
 #: home, straight up, is singular: IK from it fails even for reachable poses.
 READY_POSE = np.array([0.45, 0.0, 0.35, 0.0, 1.0, 0.0, 0.0])
-_READY_SEED = np.array([0.0, 0.5, 0.0, -1.6, 0.0, 1.04, 0.0])  # [rad] elbow bent, wrist down
 
 
 def ready_joints(arm: ArmModel) -> Array:
-    """Joints [rad] putting the tool at :data:`READY_POSE`, or ``arm.home()`` if IK fails (an
-    arm other than the bundled one)."""
-    seed = _READY_SEED if _READY_SEED.shape == (arm.n_joints,) else arm.home()
-    ik = solve_pose(arm, READY_POSE, np.clip(seed, arm.limits.lower, arm.limits.upper))
+    """Joints [rad] putting the tool at :data:`READY_POSE`, solved from the arm's ready seed
+    (:mod:`shared.robot.arms`: elbow bent, wrist down), or ``arm.home()`` if IK fails (an arm
+    that cannot reach it)."""
+    seed = np.clip(ready_seed(arm), arm.limits.lower, arm.limits.upper)
+    ik = solve_pose(arm, READY_POSE, seed)
     return ik.q if ik.reached else arm.home()

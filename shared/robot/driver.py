@@ -82,6 +82,8 @@ class DriverConfig:
             given timing, and execute the rest as timed (:mod:`shared.robot.retime`).
         strict: without ``retime``, refuse trajectories whose joints would exceed their velocity
             limits (reach and collisions with the trajectory's obstacles are always enforced).
+        address: the arm's network address (IP or host name) for a backend that drives a real
+            arm (``franka``); the simulated backends ignore it.
     """
 
     arm: ArmModel | None = None
@@ -94,6 +96,7 @@ class DriverConfig:
     ik: IKOptions = field(default_factory=IKOptions)
     retime: bool = True
     strict: bool = True
+    address: str | None = None
 
     def __post_init__(self) -> None:
         timeout = self.watchdog_timeout

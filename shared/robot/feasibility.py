@@ -112,6 +112,8 @@ class FeasibilityReport:
             trajectory's own timing; :mod:`shared.robot.retime`).
         clearances: per sample, the closest pair of arm body and obstacle (None: no obstacles).
         collisions: indices of the samples closer than the collision margin to an obstacle.
+        redundancy: joints beyond the 6 a tool pose fixes (1 for a 7-joint arm, 0 for a UR);
+            without any, nothing can swing clear of an obstacle and the summary says so.
     """
 
     position_errors: Array
@@ -125,6 +127,7 @@ class FeasibilityReport:
     retiming: Retiming | None = None
     clearances: Clearances | None = None
     collisions: tuple[int, ...] = ()
+    redundancy: int = 1
 
     @property
     def n(self) -> int:
@@ -186,6 +189,8 @@ class FeasibilityReport:
                 f"{self.clearances.distance[worst] * 1e3:.1f} mm at sample {worst}: "
                 f"{self.clearances.body[worst]} and {self.clearances.obstacle[worst]!r})"
             )
+            if self.redundancy <= 0:
+                parts.append(NO_REDUNDANCY)
         if bad_speed:
             parts.append(
                 f"joints too fast on {len(bad_speed)} segments (first {bad_speed[0]}): run "
@@ -198,6 +203,14 @@ class FeasibilityReport:
         if not bad_reach and not bad_speed and not bad_collision:
             parts.append("feasible")
         return "; ".join(parts)
+
+
+#: What a collision of an arm without a redundant joint adds to the summary: its policy.
+NO_REDUNDANCY = (
+    "the arm has no redundant joint (a 6-D tool pose fixes all its joints): nothing can swing "
+    "clear without moving the tool, so the path is refused rather than bent; move the obstacle "
+    "or demonstrate a path around it"
+)
 
 
 def assess(
@@ -232,6 +245,7 @@ def assess(
         collisions=()
         if clearances is None
         else tuple(int(i) for i in np.flatnonzero(clearances.distance < COLLISION_MARGIN)),
+        redundancy=arm.n_joints - 6,
     )
 
 

@@ -81,7 +81,9 @@ def solve_trajectory(
     # speed), else one swung clear by the arm's redundancy (.avoid), whichever collides less.
     collision = ArmCollision(arm, trajectory.obstacles)
     plain = solve(collision)
-    if not plain.report.collisions:
+    if not plain.report.collisions or arm.n_joints <= 6:
+        # Clear already; or an arm without a redundant joint (a UR): it has no self-motion to
+        # swing along, and the report says that its collisions are refused, not avoided.
         return plain
     avoided = solve(collision, avoid_too=True)
     return avoided if len(avoided.report.collisions) < len(plain.report.collisions) else plain

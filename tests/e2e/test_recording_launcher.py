@@ -184,3 +184,15 @@ def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -
         assert recording_ids(recordings / run_id / f"{service}.rrd") == {recording_id(run_id)}
     assert paths.ROBOT_JOINTS in entity_paths(recordings / run_id / "robot.rrd")
     assert paths.CAMERA_IMAGE in entity_paths(recordings / run_id / "perception.rrd")
+
+
+def test_make_up_arm_and_backend_reach_the_robot_only() -> None:
+    from services.launcher.__main__ import parse_args as launcher_args
+
+    config, _down = launcher_args(["--arm", "fr3", "--robot-backend", "mock"])
+    launcher = _launcher(config)
+    robot = next(p for p in launcher.manifest.services if p.name == "robot")
+    parsed = robot_args(launcher.argv(robot)[3:])
+    assert (parsed.arm, parsed.backend, parsed.robot_ip) == ("fr3", "mock", None)
+    others = [p for p in launcher.manifest.started if p.name != "robot"]
+    assert all("fr3" not in launcher.argv(p) for p in others)
