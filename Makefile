@@ -78,9 +78,9 @@ types: $(STAMP) ## mypy (strict)
 # Identities of `make up SECURE=1` (pbd secure init; docs/security.md). Not committed.
 IDENTITIES := recordings/identities
 
-up: $(STAMP) $(KERNELS) $(if $(filter franka,$(BACKEND)),$(FRANKA)) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control), ARM=fr3|panda|ur5e|PATH.urdf, BACKEND=franka ROBOT_IP=IP (a Franka arm)
+up: $(STAMP) $(KERNELS) $(if $(filter franka,$(BACKEND)),$(FRANKA)) ## Start the services (deploy/services.yaml), record the run; MODE=simulate, VIEWER=host:port, RERUN=off, SECURE=1 (TLS, identities, access control), ARM=fr3|panda|ur5e|PATH.urdf, BACKEND=franka ROBOT_IP=IP (a Franka arm; REALTIME=0 for franky-sim)
 	$(if $(SECURE),@test -f $(IDENTITIES)/ca.pem || $(BIN)/pbd secure init --dir $(IDENTITIES))
-	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES)) $(if $(BACKEND),--robot-backend $(BACKEND)) $(if $(ROBOT_IP),--robot-ip $(ROBOT_IP)) $(if $(ARM),--arm $(ARM))
+	$(BIN)/python -m services.launcher $(if $(MODE),--engine-mode $(MODE)) $(if $(VIEWER),--viewer $(VIEWER)) $(if $(SECURE),--identities $(IDENTITIES)) $(if $(BACKEND),--robot-backend $(BACKEND)) $(if $(ROBOT_IP),--robot-ip $(ROBOT_IP)) $(if $(ARM),--arm $(ARM)) $(if $(filter 0,$(REALTIME)),--no-realtime)
 
 certs: $(STAMP) ## A local CA and one identity per service and the operator in recordings/identities (FORCE=1 replaces them)
 	$(BIN)/pbd secure init --dir $(IDENTITIES) $(if $(FORCE),--force)

@@ -98,6 +98,11 @@ def parse_args(argv: list[str] | None = None) -> tuple[LaunchConfig, bool, int]:
         "--robot-ip", metavar="IP", help="the arm's address (make up BACKEND=franka ROBOT_IP=...)"
     )
     parser.add_argument(
+        "--no-realtime",
+        action="store_true",
+        help="the robot skips libfranka's real-time kernel check: franky-sim (make up REALTIME=0)",
+    )
+    parser.add_argument(
         "--arm",
         metavar="NAME|PATH.urdf",
         help="the robot's arm model: fr3, panda, ur5e, lwr7 or a URDF file (make up ARM=fr3)",
@@ -186,7 +191,8 @@ def _check_robot_args(parser: argparse.ArgumentParser, args: argparse.Namespace)
 def _robot_args(args: argparse.Namespace) -> tuple[str, ...]:
     """The robot's overriding options of ``make up BACKEND=... ROBOT_IP=... ARM=...``."""
     pairs = (("--backend", args.robot_backend), ("--robot-ip", args.robot_ip), ("--arm", args.arm))
-    return tuple(item for flag, value in pairs if value for item in (flag, value))
+    given = tuple(item for flag, value in pairs if value for item in (flag, value))
+    return given + (("--no-realtime",) if args.no_realtime else ())
 
 
 def _running_pid(pid_file: Path) -> int | None:

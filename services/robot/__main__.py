@@ -46,10 +46,10 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
     parser.add_argument(
         "--arm",
         type=_arm,
-        default=d.arm,
         metavar="NAME|PATH.urdf",
         help=f"the arm model for IK, feasibility, collisions and the recording: one of "
-        f"{', '.join(sorted(ARMS))} (default {d.arm}), or a URDF file",
+        f"{', '.join(sorted(ARMS))}, or a URDF file (default: fr3 with --backend franka, "
+        f"else {d.arm})",
     )
     parser.add_argument(
         "--tool-frame",
@@ -63,6 +63,12 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
         help="the arm's address (--backend franka: the FCI address of the Franka controller)",
     )
     add_client_arguments(parser, DEFAULT_PREFIX)
+    parser.add_argument(
+        "--no-realtime",
+        dest="realtime",
+        action="store_false",
+        help="skip libfranka's real-time kernel check: for franky-sim, never on a real arm",
+    )
     parser.add_argument("--rate-hz", type=float, default=d.rate_hz, help="state rate [Hz]")
     parser.add_argument(
         "--follow", action="store_true", help="execute every converged adapted trajectory"
@@ -108,9 +114,10 @@ def parse_args(argv: list[str] | None = None) -> RobotConfig:
             **client_options(args),
             require_digest=require_digest,
             backend=args.backend,
-            arm=args.arm,
+            arm=args.arm or ("fr3" if args.backend == "franka" else d.arm),
             tool_frame=args.tool_frame,
             robot_ip=args.robot_ip,
+            realtime=args.realtime,
             rate_hz=args.rate_hz,
             follow=args.follow,
             retime=not args.no_retime,
@@ -141,6 +148,7 @@ def run(config: RobotConfig, stop: threading.Event) -> None:
         watchdog_timeout=DRIVER_WATCHDOG_S,
         retime=config.retime,
         address=config.robot_ip,
+        realtime=config.realtime,
     )
     driver = make_driver(config.backend, driver_config)
 

@@ -21,7 +21,7 @@ from shared.contract.codec import DecodeError, M, decode, encode
 from shared.contract.messages import AdaptedTrajectory, DemonstrationMsg, RobotCommand
 from shared.contract.robot_api import RobotStatus, TeachStart
 from shared.contract.topics import Topics
-from shared.robot import RobotDriver
+from shared.robot import DriverError, RobotDriver
 from shared.robot.playback import PlaybackDriver
 from shared.service.replies import Refused, error_payload, payload_of, reply
 from shared.service.text import one_line
@@ -82,6 +82,9 @@ class RobotCallbacks:
         if reason is not None:  # it feeds no watchdog either: a motion it would hold stops
             self.refuse(NO_DIGEST, reason)
             return
+        if cmd.action == "recover":
+            self._recover(cmd)
+            return
         with self.lock:
             before = sum(self.core.errors.values())
             job = self.core.on_command(cmd, time.monotonic())
@@ -91,9 +94,29 @@ class RobotCallbacks:
         if cmd.action == "stop":
             self.driver.stop()
             log.info("stop (command %d)", cmd.seq)
+
         elif job is not None:
             log.info("execute %r scene %s (command %d)", cmd.demo_name, cmd.scene_seq, cmd.seq)
             self.enqueue(job)
+
+    def _recover(self, cmd: RobotCommand) -> None:
+        """Ask the driver to clear its error state (never done without this command); the
+        command counts as handled (``command_seq``) together with its outcome."""
+        failed = None
+        try:
+            text = self.driver.recover()
+        except DriverError as exc:
+            failed = f"recover (command {cmd.seq}): {exc}"
+        with self.lock:
+            self.core.on_command(cmd, time.monotonic())
+            if failed is None:
+                self.core.recovered(f"recover (command {cmd.seq}): {text}")
+            else:
+                self.core.refuse("recover", failed)
+        if failed is not None:
+            self._throttle.warn("recover", failed)
+        else:
+            log.info("recover (command %d): %s", cmd.seq, text)
 
     def on_trajectory(self, sample: zenoh.Sample) -> None:
         try:

@@ -17,6 +17,8 @@ class RobotConfig(ClientConfig):
         arm: the arm model, a name of :data:`shared.robot.arms.ARMS` or a URDF path.
         tool_frame: the model's frame the tool poses are of.
         robot_ip: the arm's address, for a backend that talks to a real arm (``franka``).
+        realtime: a real arm's driver insists on a real-time kernel; False (``--no-realtime``)
+            for a simulator of the arm's protocol (franky-sim).
         rate_hz: RobotState publication (and driver polling) rate [Hz].
         follow: execute every converged adapted trajectory without a command.
         retime: slow down the segments that would exceed a joint's velocity limit at the
@@ -39,6 +41,7 @@ class RobotConfig(ClientConfig):
     arm: str = "lwr7"
     tool_frame: str = "tcp"
     robot_ip: str | None = None
+    realtime: bool = True
     rate_hz: float = 100.0
     follow: bool = False
     retime: bool = True

@@ -121,6 +121,7 @@ class RobotCore:
         # solving): a lost reference refuses it then too, not only once it moves.
         self._in_flight: Job | None = None
         self._stop_in_flight = False  # it was refused: the next tick stops the driver's solve
+        self._fault: str | None = None  # the driver's error state at the last tick
 
     # -- inputs --------------------------------------------------------------------------
 
@@ -185,6 +186,8 @@ class RobotCore:
         if cmd.action == "stop":
             self.stop()
             return None
+        if cmd.action == "recover":
+            return None  # the adapter asks the driver (recovered() or refuse() say how it went)
         assert cmd.demo_name is not None and cmd.scene_seq is not None  # checked by the message
         self._command_fed = now
         key = (cmd.demo_name, cmd.scene_seq)
@@ -340,6 +343,7 @@ class RobotCore:
         self._sample = state.sample_index
         if self.recorder is not None:
             self._record(state)
+        self._check_fault(state)
         executing = self._moving(state)
         if self._stop_in_flight:  # a refused job's IK may be solving: the stop supersedes it
             self._stop_in_flight = False
@@ -368,6 +372,24 @@ class RobotCore:
         self._executing = False
         self.refuse("watchdog", f"watchdog: no {by} for {timeout:g} s; the arm stopped")
         return Tick.TRIP
+
+    def _check_fault(self, state: DriverState) -> None:
+        """A real arm's error state becomes a refusal naming the reason, said once per fault
+        (the motion is over: nothing is fed, queued jobs are dropped)."""
+        if state.fault is None or state.fault == self._fault:
+            self._fault = state.fault
+            return
+        self._fault = state.fault
+        run = self.execution
+        what = "the arm" if run is None else f"{run.job.task} {run.job.demo_name!r}"
+        self.refuse("fault", f"{what} stopped: {state.fault}")
+        self.stop()
+
+    def recovered(self, text: str) -> None:
+        """The driver cleared its error state (a ``recover`` command); ``text`` says what."""
+        self._fault = None
+        self.error = one_line(text)
+        self.revision += 1
 
     def _record(self, state: DriverState) -> None:
         recorder = self.recorder

@@ -1,4 +1,4 @@
-"""``pbd robot state | execute | stop``: the running robot service (services/robot).
+"""``pbd robot state | execute | stop | recover``: the running robot service (services/robot).
 
 ``execute`` runs the engine's current adapted trajectory through the client
 (:meth:`shared.client.Robot.execute`): named by its digest, under a dead man's switch renewed
@@ -6,7 +6,8 @@ every 0.1 s while the arm moves (Ctrl-C, which also sends a stop, or a killed te
 arm within the robot's 0.5 s watchdog). It returns once the robot reports the approved
 trajectory (or its descendant) finished, printing which one ran, where it ends and the
 smallest clearance of the arm to each obstacle: status 0; refused (infeasible), stopped,
-watchdog, or another trajectory running: status 1.
+watchdog, or another trajectory running: status 1. ``recover`` asks a real arm in an error
+state (``fault``: a reflex, a lost link) to recover; the robot never does that by itself.
 """
 
 from __future__ import annotations
@@ -36,7 +37,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
         "--any", action="store_true", help="also a trajectory that has not converged yet"
     )
     stop = actions.add_parser("stop", help="stop the arm where it is")
-    for sub in (state, execute, stop):
+    recover = actions.add_parser(
+        "recover", help="clear a real arm's error state (a reflex, a lost link) after its cause"
+    )
+    for sub in (state, execute, stop, recover):
         hub.add_arguments(sub)
     execute.set_defaults(timeout=60.0)
 
@@ -105,6 +109,10 @@ def run(args: argparse.Namespace) -> int:
             return 0
         if args.action == "stop":
             print(f"robot: {cell.robot.stop().motion}")
+            return 0
+        if args.action == "recover":
+            status = cell.robot.recover()
+            print(f"robot: {status.motion}; {status.error}")
             return 0
         done = cell.robot.execute(
             require_converged=not args.any, timeout_s=args.timeout, on_start=_started

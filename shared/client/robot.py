@@ -164,6 +164,22 @@ class Robot:
             publisher.undeclare()  # type: ignore[no-untyped-call]
         return self.wait_status(lambda s: s.motion != "executing", wait, "stop")
 
+    def recover(self, timeout_s: float | None = None) -> RobotStatus:
+        """Ask a real arm in an error state (``fault``) to recover; the status once the robot
+        answered. :class:`RobotFailed` (with the robot's reason) when it could not."""
+        wait = self._link.wait_s(timeout_s)
+        before = self.status(wait)
+        seq = _seq()
+        publisher = self._publisher(wait)
+        try:
+            publisher.put(encode(RobotCommand("recover", seq, time.time())))
+        finally:
+            publisher.undeclare()  # type: ignore[no-untyped-call]
+        status = self.wait_status(lambda s: s.command_seq == seq, wait, "answer the recover")
+        if status.errors.get("recover", 0) > before.errors.get("recover", 0):
+            raise RobotFailed(f"robot: {status.error}", status)
+        return status
+
     def execute(
         self,
         trajectory: Trajectory | None = None,

@@ -377,7 +377,10 @@ class RobotState:
 
 @dataclass(frozen=True, eq=False)
 class RobotCommand:
-    """Tell the robot to execute an adapted trajectory, or to stop.
+    """Tell the robot to execute an adapted trajectory, to stop, or to recover.
+
+    ``recover`` asks a real arm to clear its error state (a reflex, a lost link: the arm's
+    ``RobotStatus.motion`` is ``fault``); the robot never recovers by itself.
 
     ``execute`` names the trajectory by the demonstration and the scene it answers
     (``demo_name``, ``scene_seq`` of an :class:`AdaptedTrajectory`), so the driver runs exactly
@@ -388,7 +391,7 @@ class RobotCommand:
     """
 
     SCHEMA: ClassVar[str] = "pbd.robot_command/1"
-    ACTIONS: ClassVar[tuple[str, ...]] = ("execute", "stop")
+    ACTIONS: ClassVar[tuple[str, ...]] = ("execute", "stop", "recover")
 
     action: str
     seq: int  # ≥ 0, increases by one per command of a sender

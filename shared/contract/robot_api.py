@@ -37,7 +37,8 @@ class RobotStatus:
     """What the robot service is doing: motion, task, trajectory, recording, refusals.
 
     ``motion`` is the driver's (``idle``, ``executing``, ``finished``, ``stopped``,
-    ``watchdog``); ``task`` says who started the motion: ``execute`` (a ``robot/command``),
+    ``watchdog``, ``fault``: a real arm's error state, the reason in ``error``, cleared only by
+    a ``recover`` command); ``task`` says who started the motion: ``execute`` (a ``robot/command``),
     ``follow`` (a converged trajectory, with ``--follow``) or ``guide`` (the simulated hand).
     ``errors`` counts refused inputs by kind (``decode``, ``unknown_trajectory``,
     ``infeasible``, ``superseded``, ``watchdog``, ``bad_request``); ``error`` is the last
@@ -45,7 +46,14 @@ class RobotStatus:
     """
 
     SCHEMA: ClassVar[str] = "pbd.robot_status/1"
-    MOTIONS: ClassVar[tuple[str, ...]] = ("idle", "executing", "finished", "stopped", "watchdog")
+    MOTIONS: ClassVar[tuple[str, ...]] = (
+        "idle",
+        "executing",
+        "finished",
+        "stopped",
+        "watchdog",
+        "fault",
+    )
     TASKS: ClassVar[tuple[str, ...]] = ("execute", "follow", "guide")
 
     motion: str

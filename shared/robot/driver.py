@@ -39,6 +39,7 @@ class Motion(StrEnum):
     FINISHED = "finished"  # reached the last sample
     STOPPED = "stopped"  # stop() or disconnect()
     WATCHDOG = "watchdog"  # stopped because feed() calls stopped arriving
+    FAULT = "fault"  # a real arm's error state (reflex, lost link): DriverState.fault says why
 
 
 @dataclass(frozen=True, eq=False)
@@ -53,6 +54,7 @@ class DriverState:
         motion: what the arm is doing.
         progress: trajectory time [s] the arm is at (on the current or last trajectory), or None.
         sample_index: the last sample due at ``progress``, or None.
+        fault: why a real arm is in an error state (``Motion.FAULT``), until ``recover()``.
     """
 
     joint_positions: Array
@@ -62,6 +64,7 @@ class DriverState:
     motion: Motion
     progress: float | None
     sample_index: int | None
+    fault: str | None = None
 
 
 @dataclass(frozen=True)
@@ -84,6 +87,8 @@ class DriverConfig:
             limits (reach and collisions with the trajectory's obstacles are always enforced).
         address: the arm's network address (IP or host name) for a backend that drives a real
             arm (``franka``); the simulated backends ignore it.
+        realtime: a real arm's driver insists on a real-time kernel (libfranka's check); False
+            skips the check (a simulator such as franky-sim, never a production arm).
     """
 
     arm: ArmModel | None = None
@@ -97,6 +102,7 @@ class DriverConfig:
     retime: bool = True
     strict: bool = True
     address: str | None = None
+    realtime: bool = True
 
     def __post_init__(self) -> None:
         timeout = self.watchdog_timeout
@@ -148,4 +154,11 @@ class RobotDriver(Protocol):
 
     def feed(self) -> None:
         """Tell the watchdog the commanding side is alive."""
+        ...
+
+    def recover(self) -> str:
+        """Clear a real arm's error state on request (never done silently); what it did.
+
+        Raises :class:`~shared.robot.errors.DriverError` when the arm cannot recover.
+        """
         ...

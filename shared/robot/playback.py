@@ -186,6 +186,11 @@ class PlaybackDriver(ABC):
         with self._lock:
             self._last_feed = self._sync()
 
+    def recover(self) -> str:
+        """A simulated arm has no error states: nothing to recover."""
+        self._require_connected()
+        return "nothing to recover: a simulated arm has no error states"
+
     # -- helpers for tests and simulations ------------------------------------------------
 
     def advance(self, dt: float) -> DriverState:

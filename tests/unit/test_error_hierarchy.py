@@ -13,13 +13,20 @@ from shared.errors import PbdError
 
 #: Exceptions that carry control flow, not an error: the end of a video or an image folder.
 SIGNALS = {"services.perception.frames.EndOfStream"}
+#: Modules of the optional franka group (make franka): walked when franky is installed.
+OPTIONAL = {"shared.robot.franka.driver": "franky", "shared.robot.franka.gripper": "franky"}
 
 
 def _project_exceptions() -> list[type[BaseException]]:
     found: list[type[BaseException]] = []
     for package in (shared, services):
         for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
-            module = importlib.import_module(info.name)
+            try:
+                module = importlib.import_module(info.name)
+            except ModuleNotFoundError as exc:
+                if OPTIONAL.get(info.name) == exc.name:
+                    continue  # the optional group is not installed here
+                raise
             for _, obj in inspect.getmembers(module, inspect.isclass):
                 private = obj.__name__.startswith("_")  # a module's own control flow
                 if (

@@ -8,7 +8,6 @@ from numpy.typing import NDArray
 from robot_testkit import ANG_TOL, POS_TOL, connected_driver, pose_errors, smooth_joints
 
 from shared.robot import (
-    BACKENDS,
     DriverConfig,
     InfeasibleTrajectory,
     ManualClock,
@@ -21,6 +20,7 @@ from shared.robot import (
     make_driver,
     register_backend,
 )
+from shared.robot.backends import CLOCKED
 
 Array = NDArray[np.float64]
 ARM = load_arm()
@@ -30,7 +30,7 @@ GRIPPER = np.where(T < 1.0, 0.08, 0.0)  # open, then close at t = 1 s
 TRAJECTORY = ToolTrajectory(T, POSES, GRIPPER)
 
 
-@pytest.fixture(params=sorted(BACKENDS))
+@pytest.fixture(params=CLOCKED)
 def backend(request: pytest.FixtureRequest) -> str:
     name: str = request.param
     return name
@@ -269,7 +269,7 @@ def test_a_new_trajectory_after_finishing_starts_from_its_beginning(backend: str
 
 
 def test_unknown_backend_lists_the_known_ones() -> None:
-    with pytest.raises(UnknownBackend, match=r"'kuka'.*mock, sim"):
+    with pytest.raises(UnknownBackend, match=r"'kuka'.*franka, mock, sim"):
         make_driver("kuka")
 
 
