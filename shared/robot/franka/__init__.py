@@ -17,6 +17,8 @@ INSTALL_HINT = "make franka (pip install '.[franka]', pinned in requirements-fra
 
 def franka_driver(config: DriverConfig) -> RobotDriver:
     """A not yet connected :class:`~.driver.FrankaDriver` (registered as ``"franka"``)."""
+    if not config.address:
+        raise DriverError("the franka backend needs the arm's address: --robot-ip IP")
     try:
         from .driver import FrankaDriver
     except ImportError as exc:
