@@ -189,7 +189,7 @@ def test_a_launcher_run_records_every_service_under_its_run_id(tmp_path: Path) -
 def test_make_up_arm_and_backend_reach_the_robot_only() -> None:
     from services.launcher.__main__ import parse_args as launcher_args
 
-    config, _down = launcher_args(["--arm", "fr3", "--robot-backend", "mock"])
+    config, _down, _keep = launcher_args(["--arm", "fr3", "--robot-backend", "mock"])
     launcher = _launcher(config)
     robot = next(p for p in launcher.manifest.services if p.name == "robot")
     parsed = robot_args(launcher.argv(robot)[3:])

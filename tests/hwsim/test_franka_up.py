@@ -22,7 +22,7 @@ from launched_stack import launched
 from service_procs import START_TIMEOUT_S, client_session
 
 from shared.cli.main import main as pbd
-from shared.cli.robot import robot_state
+from shared.client import Cell
 from shared.contract.demostore_api import DemoRef
 from shared.contract.messages import DemonstrationMsg, SceneUpdate
 from shared.contract.robot_api import RobotStatus
@@ -62,7 +62,7 @@ def test_make_up_with_the_franka_backend_executes_a_moved_scene_with_the_hand(
         status = request(session, TOPICS.robot_status(), None, RobotStatus, 10.0)
         assert status.backend == "franka" and status.motion == "finished"
         assert status.end_pose is not None
-        end = robot_state(session, TOPICS, 10.0)
+        end = Cell(session, TOPICS, 10.0, None).robot.state()
         ran = status.end_pose
         assert float(np.linalg.norm(end.tool_pose[:3] - ran[:3])) <= 0.005
         # The hand moved at the samples where the executed trajectory's gripper changes (the
