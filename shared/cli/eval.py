@@ -350,13 +350,13 @@ def run(args: argparse.Namespace) -> int:
     summaries = write_report(folder, results, [m.name for m in methods], _groups(items), parameters)
     if args.worst:
         draw_worst(folder, items, methods, results, args.worst)
-    _report_identity(folder, results, [m.name for m in methods])
     for name, summary in summaries.items():
         if summary["failed"]:
             warn(f"{name}: {summary['failed']} of {summary['pairs']} cases failed (see pairs.csv)")
         if summary["not_converged"]:
             warn(f"{name}: {summary['not_converged']} adaptations did not converge")
         print(_one_line(summary))
+    _report_identity(folder, results, [m.name for m in methods])
     print(f"results in {folder}")
     return 0
 
