@@ -13,7 +13,7 @@ import dataclasses
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
-from shared.contract.codec import encode
+from shared.contract.codec import M, encode
 from shared.contract.demostore_api import DemoCatalog, DemoDeleted, DemoInfo, DemoRef
 from shared.contract.messages import DemonstrationMsg
 
@@ -74,13 +74,7 @@ class Demos:
     ) -> DemonstrationMsg:
         """Demonstration ``name`` (``version`` None: the latest); :class:`UnknownName` when
         the store has no such name."""
-        link = self._link
-        try:
-            return link.request(
-                link.topics.demostore("get"), DemoRef(name, version), DemonstrationMsg, timeout_s
-            )
-        except Refused as exc:
-            raise self._unknown(exc, name, version, timeout_s) from None
+        return self._named("get", name, version, DemonstrationMsg, timeout_s)
 
     def put(
         self,
@@ -129,11 +123,15 @@ class Demos:
     ) -> DemoDeleted:
         """Mark ``name``'s ``version`` (None: every version) deleted; the versions it marked.
         Deletion is soft: version numbers are never reused."""
+        return self._named("delete", name, version, DemoDeleted, timeout_s)
+
+    def _named(
+        self, op: str, name: str, version: int | None, reply: type[M], timeout_s: float | None
+    ) -> M:
+        """The store's ``op`` on ``name``/``version``; :class:`UnknownName` for a name it lacks."""
         link = self._link
         try:
-            return link.request(
-                link.topics.demostore("delete"), DemoRef(name, version), DemoDeleted, timeout_s
-            )
+            return link.request(link.topics.demostore(op), DemoRef(name, version), reply, timeout_s)
         except Refused as exc:
             raise self._unknown(exc, name, version, timeout_s) from None
 

@@ -8,16 +8,26 @@ their :class:`~shared.client.cell.Cell`; queries turn the contract's errors
 from __future__ import annotations
 
 import threading
+import time
 from pathlib import Path
 from typing import Protocol
 
 import zenoh
 
 from shared.contract.codec import DecodeError, M, Message
-from shared.contract.session import QueryTimeout, RemoteError, ServiceUnavailable, request
+from shared.contract.session import (
+    QueryTimeout,
+    RemoteError,
+    ServiceUnavailable,
+    has_subscribers,
+    request,
+)
 from shared.contract.topics import Topics
 
 from .errors import Refused, Timeout, Unavailable
+
+#: How often a wait looks again [s].
+POLL_S = 0.02
 
 
 class Closable(Protocol):
@@ -90,6 +100,19 @@ class Link:
             raise Refused(
                 "internal", f"{key}: a reply that is no {reply_cls.__name__}: {exc}"
             ) from None
+
+    def publisher(self, key: str, who: str, timeout_s: float) -> zenoh.Publisher:
+        """A publisher on ``key`` once a subscriber (``who``: "engine", "robot") is routed to
+        it: a new publisher is routed after ~0.2 s, and a put before that is lost.
+        :class:`Unavailable` when none is within ``timeout_s`` [s]."""
+        publisher = self.session.declare_publisher(key)
+        deadline = time.monotonic() + timeout_s
+        while not has_subscribers(publisher):
+            if time.monotonic() > deadline:
+                publisher.undeclare()  # type: ignore[no-untyped-call]
+                raise self.unavailable(f"no {who} subscribes to {key} (is make up running?)")
+            time.sleep(POLL_S)
+        return publisher
 
     def unavailable(self, what: str) -> Unavailable:
         """:class:`Unavailable` for ``what``, naming the identity the hub may have refused."""

@@ -34,7 +34,6 @@ from shared.contract.messages import (
     SceneUpdate,
 )
 from shared.contract.robot_api import RobotStatus, TeachStart
-from shared.contract.session import has_subscribers
 
 from .errors import ClientError, NotConverged, Refused, RobotFailed, Timeout, Unavailable
 from .trajectory import Array, Trajectory
@@ -144,15 +143,7 @@ class Robot:
 
     def _publisher(self, timeout_s: float) -> zenoh.Publisher:
         """A publisher of robot commands, once the robot's subscriber is routed to it."""
-        link = self._link
-        publisher = link.session.declare_publisher(link.topics.robot_command())
-        deadline = time.monotonic() + timeout_s
-        while not has_subscribers(publisher):
-            if time.monotonic() > deadline:
-                publisher.undeclare()  # type: ignore[no-untyped-call]
-                raise link.unavailable(f"no robot subscribes to {link.topics.robot_command()}")
-            time.sleep(_POLL_S)
-        return publisher
+        return self._link.publisher(self._link.topics.robot_command(), "robot", timeout_s)
 
     def stop(self, timeout_s: float | None = None) -> RobotStatus:
         """Stop the arm where it is; returns once it no longer executes."""

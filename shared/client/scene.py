@@ -22,7 +22,6 @@ from numpy.typing import ArrayLike
 
 from shared.contract.codec import encode
 from shared.contract.messages import ReferenceEntry, SceneUpdate
-from shared.contract.session import has_subscribers
 
 from . import simulation
 from .errors import ClientError, Timeout, UnknownName, did_you_mean
@@ -179,16 +178,9 @@ class SceneControl:
     ) -> Moved:
         """Publish ``msg`` and wait until the engine's scene is it (seq and time)."""
         link = self._link
-        publisher = link.session.declare_publisher(link.topics.scene_update())
+        publisher = link.publisher(link.topics.scene_update(), "engine", timeout_s)
         try:
             deadline = time.monotonic() + timeout_s
-            # A new publisher is routed to the engine's subscriber after ~0.2 s; before, a put
-            # is lost.
-            while not has_subscribers(publisher):
-                if time.monotonic() > deadline:
-                    key = link.topics.scene_update()
-                    raise link.unavailable(f"no engine subscribes to {key} (is make up running?)")
-                time.sleep(_POLL_S)
             publisher.put(encode(msg))
             while True:
                 now = self.show(timeout_s)
@@ -259,16 +251,8 @@ class SceneStream:
     def __init__(self, link: Link, scene: SceneUpdate, timeout_s: float) -> None:
         self._link = link
         self.scene = scene  # the last sent (at first: the engine's)
-        publisher = link.session.declare_publisher(link.topics.scene_update())
+        publisher = link.publisher(link.topics.scene_update(), "engine", timeout_s)
         self._publisher: zenoh.Publisher | None = publisher
-        deadline = time.monotonic() + timeout_s
-        # A new publisher is routed to the engine's subscriber after ~0.2 s; before, a put is lost.
-        while not has_subscribers(publisher):
-            if time.monotonic() > deadline:
-                self.close()
-                key = link.topics.scene_update()
-                raise link.unavailable(f"no engine subscribes to {key} (is make up running?)")
-            time.sleep(_POLL_S)
 
     def move(
         self,
