@@ -87,14 +87,7 @@ def test_make_up_adapts_a_moved_cup_online_and_ctrl_c_leaves_nothing_behind(
         scene = request(session, TOPICS.engine_scene(), None, SceneUpdate, 10.0)
         # The scene comes from the synthetic camera (perception): the move placed the cup in
         # the simulated world, and the engine adapts to the scene perceived since.
-        arrived, final = collector.wait(
-            lambda c: next(
-                ((t, m) for t, m in c.trajectories if m.converged and m.scene_seq >= scene.seq),
-                None,
-            ),
-            START_TIMEOUT_S,
-            "a converged trajectory",
-        )
+        arrived, final = collector.converged_since(scene.seq, START_TIMEOUT_S)
         collector.close()
     moved = np.array([0.59, -0.03, 0.045, *Rotation.from_euler("z", 120, degrees=True).as_quat()])
     cup = next(r for r in scene.references if r.id == "cup")

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from engine_stack import TOPICS, Collector
-from franky_sim_proc import FrankySim
+from franky_sim_proc import FrankySim, franky_sim
 from launched_stack import launched
 from service_procs import START_TIMEOUT_S, client_session
 
@@ -36,8 +36,16 @@ HAND_LINE = re.compile(r"franka: hand to (\d+\.\d+) m at sample (\d+)")
 
 
 def test_make_up_with_the_franka_backend_executes_a_moved_scene_with_the_hand(
-    sim: FrankySim, tmp_path: Path
+    tmp_path: Path,
 ) -> None:
+    # A simulator of its own: the arm at franky-sim's start, as after switching a real arm on
+    # (the contract tests leave the session's simulator wherever their last motion ended, and
+    # the IK of the example from there may take another branch).
+    with franky_sim() as sim:
+        _execute_a_moved_scene(sim, tmp_path)
+
+
+def _execute_a_moved_scene(sim: FrankySim, tmp_path: Path) -> None:
     extra = ("--robot-backend", "franka", "--robot-ip", sim.address, "--no-realtime", "--no-spares")
     with launched(tmp_path, *extra) as up, client_session(up.endpoint) as session:
         hub = ["--connect", up.endpoint]
@@ -45,14 +53,7 @@ def test_make_up_with_the_franka_backend_executes_a_moved_scene_with_the_hand(
         argv = ["scene", "move", "cup", "--xyz", "0.53", "-0.12", "0.045"]
         assert pbd([*argv, *hub]) == 0
         scene = request(session, TOPICS.engine_scene(), None, SceneUpdate, 10.0)
-        _arrived, adapted = collector.wait(
-            lambda c: next(
-                ((t, m) for t, m in c.trajectories if m.converged and m.scene_seq >= scene.seq),
-                None,
-            ),
-            START_TIMEOUT_S,
-            "a converged trajectory",
-        )
+        _arrived, adapted = collector.converged_since(scene.seq, START_TIMEOUT_S)
         collector.close()
         assert pbd(["teach", "start", "taught", *hub]) == 0
         execute = ["robot", "execute", "--timeout", str(EXECUTE_TIMEOUT_S), *hub]

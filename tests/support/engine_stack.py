@@ -141,6 +141,18 @@ class Collector:
         wait_until(ready, timeout_s, what)
         return found[0]
 
+    def converged_since(self, scene_seq: int, timeout_s: float) -> tuple[float, AdaptedTrajectory]:
+        """The first converged trajectory of scene ``scene_seq`` or a later one, and its arrival
+        time [s, monotonic]: after a ``pbd scene move``, the camera's next scenes."""
+        return self.wait(
+            lambda c: next(
+                ((t, m) for t, m in c.trajectories if m.converged and m.scene_seq >= scene_seq),
+                None,
+            ),
+            timeout_s,
+            "a converged trajectory",
+        )
+
     def converged(self, seq: int, timeout_s: float = 20.0) -> AdaptedTrajectory:
         """The first converged trajectory answering scene ``seq``."""
 

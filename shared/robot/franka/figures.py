@@ -127,7 +127,8 @@ def state_rate(driver: FrankaDriver, seconds: float = 3.0) -> tuple[float, float
 
 
 def stop_latency(address: str, realtime: bool) -> float:
-    """Wall seconds from the lapse of the dead man's switch to the arm at rest."""
+    """Wall seconds from the lapse of the dead man's switch to the arm at rest (a new driver:
+    libfranka serves one client, so the previous one must be gone, no reference left)."""
     driver = FrankaDriver(_config(address, realtime, watchdog=0.5))
     driver.connect()
     try:
@@ -158,9 +159,8 @@ def main(argv: list[str] | None = None) -> int:
             f"joint waypoints (this backend): path error {err * 1e3:.1f} mm, lag "
             f"{lag * 1e3:.0f} ms, end error {end * 1e3:.2f} mm, {dur:.2f} s for 3.00 s"
         )
-        robot = driver._robot
-        assert robot is not None
-        err, lag, end, dur = cartesian_run(robot)
+        assert driver._robot is not None
+        err, lag, end, dur = cartesian_run(driver._robot)  # no reference kept: see disconnect
         print(
             f"Cartesian waypoints (franky's IK): path error {err * 1e3:.1f} mm, lag "
             f"{lag * 1e3:.0f} ms, end error {end * 1e3:.2f} mm, {dur:.2f} s for 3.00 s"
