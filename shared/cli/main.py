@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 import time
 from collections.abc import Sequence
+from difflib import get_close_matches
 from typing import NoReturn
 
 from shared.contract.session import RUST_LOG_DEFAULT
@@ -29,7 +31,23 @@ class _Parser(argparse.ArgumentParser):
     """
 
     def error(self, message: str) -> NoReturn:
-        raise UsageError(f"{message.removeprefix('argument ')} (see '{self.prog} --help')")
+        raise UsageError(
+            f"{_suggest(message.removeprefix('argument '))} (see '{self.prog} --help')"
+        )
+
+
+def _suggest(message: str) -> str:
+    """argparse's ``invalid choice: 'stauts' (choose from …)`` with a "did you mean" added."""
+    match = re.search(r"invalid choice: '([^']*)' \(choose from (.*)\)$", message)
+    if match is None:
+        return message
+    choices = re.findall(r"'([^']*)'", match.group(2))
+    close = get_close_matches(match.group(1), choices, n=1, cutoff=0.5)
+    if not close:
+        return message
+    word, listed = match.group(1), match.group(2)
+    head = message[: match.start()]
+    return f"{head}invalid choice: {word!r}; did you mean {close[0]!r}? (choose from {listed})"
 
 
 def build_parser(chosen: Command | None = None) -> argparse.ArgumentParser:

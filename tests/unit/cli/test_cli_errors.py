@@ -223,3 +223,15 @@ def test_success_says_nothing_on_stderr(capsys: pytest.CaptureFixture[str]) -> N
     # The counterpart of the failures above: the same files, unbroken, adapt cleanly.
     assert main([*ADAPT, "-o", "out.json"]) == 0
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.parametrize(
+    ("argv", "hint"),
+    [(["stauts"], "did you mean 'status'?"), (["scene", "shw"], "did you mean 'show'?")],
+)
+def test_an_unknown_command_or_action_suggests_the_close_one(
+    argv: list[str], hint: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and hint in err and "invalid choice" in err, err
