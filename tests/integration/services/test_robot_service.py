@@ -366,3 +366,12 @@ def test_follow_executes_each_converged_scene_once(robot: Robot, tmp_path: Path)
         assert starts == 2, follower.log_text()
     finally:
         follower.stop(signal.SIGINT, timeout_s=2.0)
+
+
+def test_pbd_robot_recover_is_answered_by_a_simulated_arm_with_nothing_to_recover(
+    robot: Robot, capsys: pytest.CaptureFixture[str]
+) -> None:
+    capsys.readouterr()
+    assert pbd(["robot", "recover", "--connect", robot.endpoint]) == 0
+    out = capsys.readouterr().out
+    assert "nothing to recover: a simulated arm has no error states" in out, out
