@@ -14,7 +14,7 @@ from shared.errors import PbdError
 #: Exceptions that carry control flow, not an error: the end of a video or an image folder.
 SIGNALS = {"services.perception.frames.EndOfStream"}
 #: Modules of the optional franka group (make franka): walked when franky is installed.
-OPTIONAL = {"shared.robot.franka.driver": "franky", "shared.robot.franka.gripper": "franky"}
+OPTIONAL = {f"shared.robot.franka.{name}": "franky" for name in ("driver", "gripper", "figures")}
 
 
 def _project_exceptions() -> list[type[BaseException]]:
