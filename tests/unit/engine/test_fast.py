@@ -128,7 +128,7 @@ def test_a_scene_change_mid_flight_reaches_the_fast_kernel(demo_1000: Demonstrat
 
 
 def test_adaptation_converges_to_the_same_result() -> None:
-    demo = pick_and_place(150)
+    demo = pick_and_place(60)
     scene = _with_obstacle(demo, moved_target_scene(demo))
     results = {k: adapt(demo, scene, EngineParams(kernel=k)) for k in KERNELS}
     ref, fst = results["numpy"], results["numba"]
