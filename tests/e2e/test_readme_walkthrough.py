@@ -31,10 +31,14 @@ COMMAND_TIMEOUT_S = 180.0  # [s] the paper-law adapt takes ~30 s on a busy 2-cor
 
 
 def readme_commands(text: str) -> list[str]:
-    """The ``.venv/bin/pbd`` lines of the README's ``sh`` blocks, comments cut, in order."""
+    """The ``.venv/bin/pbd`` lines of the README's ``sh`` blocks, comments cut, in order.
+
+    A block that starts a cell of its own (``make up`` with settings: ``SECURE=1``,
+    ``BACKEND=franka``) talks to that cell, not to the default stack the walk-through runs on:
+    it is left out."""
     commands = []
     for block in re.findall(r"```sh\n(.*?)```", text, flags=re.S):
-        if "SECURE=1" in block:
+        if re.search(r"^make up \w+=", block, flags=re.M):
             continue
         for line in block.splitlines():
             line = line.split("  #", 1)[0].strip()
