@@ -252,13 +252,17 @@ class Robot:
                 send()
                 last[0] = time.monotonic()
 
+        deadline = time.monotonic() + timeout_s
         try:
             status = self.wait_status(ended, timeout_s, "finish", renew)
-        except (KeyboardInterrupt, Timeout):
+        except KeyboardInterrupt:
             send("stop")
             raise
-        except Unavailable as exc:  # the link to the robot is gone (or the robot is)
+        except Unavailable as exc:
             send("stop")  # in case only its answers are lost; without renewals it stops anyway
+            if isinstance(exc, Timeout) and time.monotonic() >= deadline:
+                raise  # the caller's own deadline
+            # The link to the robot is gone, or the robot is: a poll went unanswered.
             raise RobotFailed(
                 f"robot: lost ({exc}); the arm stops within its watchdog of the last command"
             ) from None
