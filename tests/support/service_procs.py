@@ -15,11 +15,15 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import pytest
 import zenoh
 
+from shared.contract.codec import Message, decode
 from shared.contract.session import load_config
+
+M = TypeVar("M", bound=Message)
 
 REPO = Path(__file__).resolve().parents[2]
 START_TIMEOUT_S = 15.0  # [s] generous: two cores, several Python interpreters starting at once
@@ -84,6 +88,22 @@ Router = tuple[zenoh.Session, str]
 def client_session(endpoint: str, timeout_s: float = START_TIMEOUT_S) -> zenoh.Session:
     """A client session of the hub at ``endpoint``; fails after ``timeout_s`` without a hub."""
     return zenoh.open(load_config("client", connect=[endpoint], connect_timeout_s=timeout_s))
+
+
+def first_message(session: zenoh.Session, key: str, cls: type[M], timeout_s: float, what: str) -> M:
+    """The first ``cls`` message published on ``key`` after the call; fails the test after
+    ``timeout_s`` [s]."""
+    with session.declare_subscriber(key, zenoh.handlers.RingChannel(1)) as sub:
+        found: list[M] = []
+
+        def got() -> bool:
+            sample = sub.try_recv()
+            if sample is not None:
+                found.append(decode(sample.payload.to_bytes(), cls))
+            return bool(found)
+
+        wait_until(got, timeout_s, what)
+        return found[0]
 
 
 def wait_until(

@@ -12,9 +12,17 @@ from pathlib import Path
 
 import numpy as np
 import zenoh
-from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
+from service_procs import (
+    START_TIMEOUT_S,
+    Service,
+    client_session,
+    first_message,
+    free_port,
+    start,
+    wait_until,
+)
 
-from shared.contract.codec import decode, encode
+from shared.contract.codec import encode
 from shared.contract.lineage import LineageStamper, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
@@ -29,17 +37,7 @@ def _status(session: zenoh.Session) -> RobotStatus:
 
 
 def _pose(session: zenoh.Session) -> np.ndarray:
-    with session.declare_subscriber(TOPICS.robot_state(), zenoh.handlers.RingChannel(1)) as sub:
-        found: list[RobotState] = []
-
-        def got() -> bool:
-            sample = sub.try_recv()
-            if sample is not None:
-                found.append(decode(sample.payload.to_bytes(), RobotState))
-            return bool(found)
-
-        wait_until(got, 5.0, "a robot state")
-        return found[0].tool_pose
+    return first_message(session, TOPICS.robot_state(), RobotState, 5.0, "a robot state").tool_pose
 
 
 def _line(start_pose: np.ndarray) -> AdaptedTrajectory:

@@ -19,11 +19,19 @@ import numpy as np
 import pytest
 import zenoh
 from scenes import example
-from service_procs import START_TIMEOUT_S, Service, client_session, free_port, start, wait_until
+from service_procs import (
+    START_TIMEOUT_S,
+    Service,
+    client_session,
+    first_message,
+    free_port,
+    start,
+    wait_until,
+)
 
 from services.robot.guide import READY_POSE
 from shared.cli.main import main as pbd
-from shared.contract.codec import decode, encode
+from shared.contract.codec import encode
 from shared.contract.lineage import LineageStamper, trajectory_digest
 from shared.contract.messages import AdaptedTrajectory, RobotCommand, RobotState
 from shared.contract.robot_api import RobotStatus
@@ -50,19 +58,7 @@ class Robot:
         return request(self.session, TOPICS.robot_status(), None, RobotStatus, 5.0)
 
     def state(self) -> RobotState:
-        with self.session.declare_subscriber(
-            TOPICS.robot_state(), zenoh.handlers.RingChannel(1)
-        ) as sub:
-            found: list[RobotState] = []
-
-            def got() -> bool:
-                sample = sub.try_recv()
-                if sample is not None:
-                    found.append(decode(sample.payload.to_bytes(), RobotState))
-                return bool(found)
-
-            wait_until(got, 5.0, "a robot state")
-            return found[0]
+        return first_message(self.session, TOPICS.robot_state(), RobotState, 5.0, "a robot state")
 
     def wait(self, done: object, what: str, timeout_s: float = 10.0) -> RobotStatus:
         seen: list[RobotStatus] = []
