@@ -8,6 +8,9 @@ clock, so the deadlines are generous and no check depends on wall-clock speed.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 from franka_testkit import ARM, connect, sideways
@@ -188,3 +191,86 @@ def test_a_lost_arm_is_a_fault_with_its_reason_and_recovery_is_explicit() -> Non
                 d.recover()
         finally:
             d.disconnect()
+
+
+def test_a_frozen_arm_is_a_fault_with_its_reason_not_an_endless_motion() -> None:
+    # The simulator stopped mid-motion (SIGSTOP) stands for a control loop that lost the arm:
+    # the driver must say so within its stall time, not report "executing" for ever.
+    with franky_sim() as own:
+        d = connect(own.address)
+        try:
+            d.execute(sideways(d.state().tool_pose, 0.08, 3.0))
+            wait_until(lambda: (d.state().progress or 0.0) > 0.2, DONE_S, "0.2 s in")
+            own.pause()
+            try:
+                _until(d, Motion.FAULT, "the fault")
+            finally:
+                own.resume()
+            fault = d.state().fault
+            assert fault is not None and "pbd robot recover" in fault, fault
+            # libfranka's own receive timeout usually comes first; the driver's stall checks
+            # (the arm's clock standing still, no state at all) are the net beneath it.
+            reasons = ("UDP receive", "stopped advancing", "no state from the arm")
+            assert any(r in fault for r in reasons), fault
+            with pytest.raises(DriverError, match="error state"):
+                d.execute(sideways(d.state().tool_pose, 0.01, 1.0))
+        finally:
+            d.disconnect()
+
+
+class _NeverEnding:
+    """The arm, except that franky says a motion is in control for ever (a motion that does
+    not end: the driver must not report "executing" without limit)."""
+
+    def __init__(self, robot: object) -> None:
+        self._robot = robot
+
+    @property
+    def is_in_control(self) -> bool:
+        return True
+
+    def __getattr__(self, name: str) -> object:
+        return getattr(self._robot, name)
+
+
+def test_a_motion_that_does_not_end_is_stopped_as_a_fault_after_its_overrun(
+    sim: FrankySim,
+) -> None:
+    d = connect(sim.address)
+    try:
+        d._robot = _NeverEnding(d._robot)  # type: ignore[attr-defined]
+        d.execute(sideways(d.state().tool_pose, 0.03, 1.0))
+        _until(d, Motion.FAULT, "the overrun fault")
+        fault = d.state().fault
+        assert fault is not None and "did not end" in fault and "pbd robot recover" in fault
+    finally:
+        d.disconnect()
+
+
+def test_connecting_leaves_the_callers_scheduling_and_the_control_loop_gets_the_priority(
+    sim: FrankySim,
+) -> None:
+    # libfranka raises the constructing thread to SCHED_FIFO 99 when it may (as root): the
+    # caller keeps its own (processes it starts would inherit it), and the control loop franky
+    # starts for a motion runs at what libfranka chose (under load it misses cycles otherwise).
+    before = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    d = connect(sim.address)
+    try:
+        assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
+        raised = d._control  # type: ignore[attr-defined]
+        if raised is None:
+            pytest.skip("this process may not raise a thread's priority (not root, no rtprio)")
+        d.execute(sideways(d.state().tool_pose, 0.03, 1.0))
+        wait_until(lambda: (d.state().progress or 0.0) > 0.1, DONE_S, "the motion")
+        policies = [_policy(tid) for tid in os.listdir("/proc/self/task")]
+        assert (raised.policy, raised.priority) in policies, policies
+        assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
+        _until(d, Motion.FINISHED, "the end")
+    finally:
+        d.disconnect()
+
+
+def _policy(tid: str) -> tuple[int, int]:
+    """(policy, real-time priority) of a thread of this process, from /proc (proc(5))."""
+    fields = Path(f"/proc/self/task/{tid}/stat").read_text().rsplit(")", 1)[1].split()
+    return int(fields[38]), int(fields[37])  # fields 41 (policy) and 40 (rt_priority)

@@ -57,7 +57,7 @@ def _execute_a_moved_scene(sim: FrankySim, tmp_path: Path) -> None:
         collector.close()
         assert pbd(["teach", "start", "taught", *hub]) == 0
         execute = ["robot", "execute", "--timeout", str(EXECUTE_TIMEOUT_S), *hub]
-        assert pbd(execute) == 0, up.output()[-4000:]
+        assert pbd(execute) == 0, up.output()[-4000:] + "\nfranky-sim:\n" + sim.output()[-2000:]
         assert pbd(["teach", "stop", *hub]) == 0
         taught = request(session, TOPICS.demostore("get"), DemoRef("taught"), DemonstrationMsg)
         status = request(session, TOPICS.robot_status(), None, RobotStatus, 10.0)

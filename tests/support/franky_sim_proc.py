@@ -45,6 +45,15 @@ class FrankySim:
     def output(self) -> str:
         return "".join(self.lines)
 
+    def pause(self) -> None:
+        """SIGSTOP its process group: the arm's state stops arriving (a frozen link)."""
+        os.killpg(self.proc.pid, signal.SIGSTOP)
+
+    def resume(self) -> None:
+        """SIGCONT after :meth:`pause`."""
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGCONT)
+
     def kill(self) -> None:
         """SIGKILL its process group (a test of a lost arm)."""
         if self.proc.poll() is None:

@@ -43,8 +43,9 @@ from ..retime import from_source_time, retime_plan, to_source_time
 from ..trajectory import ToolTrajectory
 from ..trajectory_ik import TrajectoryPlan, solve_trajectory
 from .accel import limit_acceleration
-from .faults import fault_line
+from .faults import RECOVER_HINT, fault_line
 from .gripper import Hand
+from .scheduling import Scheduling, scheduled, scheduling_kept
 from .waypoints import Waypoints, gripper_events, waypoints
 
 Array = NDArray[np.float64]
@@ -60,6 +61,18 @@ STILL_JOINTS = slice(0, 6)
 #: A motion from rest not seen in control within this robot time [s] counts from its command
 #: (a motion so short it ended between two reads).
 START_TIMEOUT_S = 0.5
+#: A motion whose arm clock has not advanced for this long on the driver's clock [s] is a stalled
+#: link: libfranka's control loop hands back the same state while it waits for the arm (a real
+#: arm reflexes itself on a lost loop; the driver says so instead of reporting "executing").
+STALL_S = 3.0
+#: A motion still in control this long past its plan's end (robot time) [s] is stopped as a
+#: fault, at least OVERRUN_MIN_S, else this fraction of the plan's duration.
+OVERRUN_FRACTION = 0.5
+OVERRUN_MIN_S = 5.0
+#: The plan stays this far inside the model's position limits [rad]: franky blends through the
+#: waypoints, and a waypoint on a limit would be overshot by its blend; a joint commanded past
+#: the arm's limit leaves the arm standing still under a motion that never ends.
+POSITION_MARGIN_RAD = 0.01
 #: The tool pose the arm reports and our model's FK of its joints may differ this much [m]
 #: before the driver says the end effector configured on the arm is not the model's tool frame.
 EE_MISMATCH_M = 0.002
@@ -87,12 +100,18 @@ class Segment:
     robot_start: float  # [s] robot time the motion started (until then: when commanded)
     events: list[tuple[int, float]]  # (sample, opening) commands still to give the hand
     started: bool  # the arm took the motion (a retarget: at once, it is already moving)
+    clock_seen: float = -1.0  # [s] the newest robot time read during the motion
+    clock_advanced_at: float | None = None  # [s] driver clock when the robot time last moved
+
+    def elapsed(self, robot_time: float) -> float:
+        """Trajectory time [s] at ``robot_time``, not capped at the end: the join sample after
+        the blend, then on."""
+        joined = float(self.plan.joints.times[self.path.join])
+        return joined + max(0.0, robot_time - self.robot_start - self.path.blend)
 
     def progress(self, robot_time: float) -> float:
-        """Trajectory time [s] at ``robot_time``: the join sample after the blend, then on."""
-        joined = float(self.plan.joints.times[self.path.join])
-        tau = joined + max(0.0, robot_time - self.robot_start - self.path.blend)
-        return min(tau, float(self.plan.joints.times[-1]))
+        """Trajectory time [s] at ``robot_time``, at most the plan's end."""
+        return min(self.elapsed(robot_time), float(self.plan.joints.times[-1]))
 
 
 def _pose(affine: franky.Affine) -> Array:
@@ -119,6 +138,7 @@ class FrankaDriver:
         self._planner = self.arm.copy()
         self._lock = threading.RLock()
         self._robot: franky.Robot | None = None
+        self._control: Scheduling | None = None  # what libfranka raised the connecting thread to
         self._hand: Hand | None = None
         self._last: Measurement | None = None
         self._segment: Segment | None = None
@@ -148,7 +168,8 @@ class FrankaDriver:
             franky.RealtimeConfig.Enforce if self.config.realtime else franky.RealtimeConfig.Ignore
         )
         try:
-            robot = franky.Robot(address, realtime_config=realtime)
+            with scheduling_kept("connecting to the arm") as raised:
+                robot = franky.Robot(address, realtime_config=realtime)
         except franky.RealtimeException as exc:
             raise DriverError(
                 f"franka {address}: {exc}: run on a PREEMPT_RT kernel (docs/robot.md), or pass "
@@ -156,6 +177,7 @@ class FrankaDriver:
             ) from None
         except franky.Exception as exc:
             raise DriverError(f"franka {address}: cannot connect: {exc}") from None
+        self._control = raised[0] if raised else None
         self._hand = Hand.connect(address)
         self._adopt_limits(robot)
         with self._lock:
@@ -187,6 +209,13 @@ class FrankaDriver:
             if self._robot is None or self._last is None:
                 raise NotConnected("FrankaDriver: call connect() first")
             m = self._last
+            age = self._clock() - m.time
+            if age > STALL_S and self._fault is None:  # the monitor is blocked reading the arm
+                self._fail(
+                    f"no state from the arm for {age:.1f} s (the driver's monitor is blocked "
+                    f"reading it); "
+                    f"{RECOVER_HINT}"
+                )
             progress, index = None, None
             if self._segment is not None:
                 progress = self._segment.progress(self._frozen(m.robot_time))
@@ -228,7 +257,7 @@ class FrankaDriver:
                 join = plan.joints.nearest_index(tau)
             path = self._waypoints(plan, join, m.q)
             events = gripper_events(plan.joints, join, m.gripper)
-            robot.move(_motion(path), asynchronous=True)
+            self._move(robot, _motion(path))
             self._segment = Segment(plan, path, m.robot_time, events, started=retarget)
             self._motion = Motion.EXECUTING
             self._last_feed = self._clock()
@@ -300,12 +329,15 @@ class FrankaDriver:
         """Plan with the velocity limits franky's motion generator enforces where they are
         tighter than the model's (franky-control 2.0 uses the Panda's 2.175 rad/s on joints 1-4
         of an FR3 too): a waypoint faster than them makes its planner fail (error -100), and
-        the retiming must slow the plan down to what the arm will really run."""
+        the retiming must slow the plan down to what the arm will really run. Positions are
+        planned :data:`POSITION_MARGIN_RAD` inside the model's limits."""
         franky_limits = np.array(robot.joint_velocity_limit.max, dtype=np.float64).reshape(-1)
         limits = self._planner.limits
+        velocity = limits.velocity
         if franky_limits.shape == limits.velocity.shape:
-            tighter = np.minimum(limits.velocity, franky_limits)
-            self._planner.limits = JointLimits(limits.lower, limits.upper, tighter)
+            velocity = np.minimum(limits.velocity, franky_limits)
+        margin = POSITION_MARGIN_RAD
+        self._planner.limits = JointLimits(limits.lower + margin, limits.upper - margin, velocity)
         accel = np.array(robot.joint_acceleration_limit.max, dtype=np.float64).reshape(-1)
         if accel.shape == limits.velocity.shape:
             self._accel = accel
@@ -322,13 +354,19 @@ class FrankaDriver:
                 self.arm.tool_frame,
             )
 
+    def _move(self, robot: franky.Robot, motion: franky.Motion) -> None:
+        """Start or take over a motion: a control loop franky starts for it inherits the
+        priority libfranka chose at connect (:mod:`.scheduling`), the caller keeps its own."""
+        with scheduled(self._control):
+            robot.move(motion, asynchronous=True)
+
     def _halt(self, motion: Motion) -> None:
         """End the motion now (lock held): the arm decelerates along its path."""
         assert self._robot is not None and self._last is not None
         self._halt_robot_time = self._last.robot_time
         self._motion = motion
         try:
-            self._robot.move(franky.JointStopMotion(), asynchronous=True)
+            self._move(self._robot, franky.JointStopMotion())
         except franky.Exception as exc:
             self._fault = fault_line("the stop failed", str(exc))
             self._motion = Motion.FAULT
@@ -373,6 +411,8 @@ class FrankaDriver:
             self._note_rest(m)
             return
         segment = self._segment
+        if self._stalled(segment, m):
+            return
         if not segment.started:
             # A motion from rest starts a few control cycles after it is commanded (~0.1 s on
             # franky-sim): its progress counts from then, not from the command.
@@ -393,7 +433,21 @@ class FrankaDriver:
             self._halt(Motion.WATCHDOG)
             self._lapsed_at = time.monotonic()
             return
-        if not robot.is_in_control and progress >= float(times[-1]):
+        end = float(times[-1])
+        overrun = max(OVERRUN_MIN_S, OVERRUN_FRACTION * (end - float(times[0])))
+        overdue = segment.elapsed(m.robot_time) - end
+        if robot.is_in_control and overdue > overrun:
+            gaps = np.abs(m.q - segment.path.q[-1])
+            joint = int(np.argmax(gaps))
+            self._fail(
+                f"the motion did not end: still in control {overdue:.1f} s of the arm's "
+                f"clock after its planned end at {end:.2f} s, joint {joint + 1} "
+                f"{gaps[joint]:.4f} rad from its last waypoint; {RECOVER_HINT}"
+            )
+            log.debug("franka: overrun at q %s dq %s, goal %s", m.q, m.dq, segment.path.q[-1])
+            self._halt_motion()
+            return
+        if not robot.is_in_control and progress >= end:
             try:
                 robot.join_motion(0.0)
             except Exception as exc:  # franky.Exception, or its planner's RuntimeError
@@ -406,6 +460,30 @@ class FrankaDriver:
                 robot.join_motion(0.0)
             except Exception as exc:
                 self._fail(fault_line("the motion was aborted", str(exc)))
+
+    def _stalled(self, segment: Segment, m: Measurement) -> bool:
+        """Whether the arm's clock has stood still for :data:`STALL_S` (then a fault)."""
+        if m.robot_time > segment.clock_seen or segment.clock_advanced_at is None:
+            segment.clock_seen = m.robot_time
+            segment.clock_advanced_at = m.time
+            return False
+        still = m.time - segment.clock_advanced_at
+        if still < STALL_S:
+            return False
+        self._fail(
+            f"the arm's state stopped advancing: its clock stood at {m.robot_time:.3f} s for "
+            f"{still:.1f} s during the motion (the control loop lost the arm); {RECOVER_HINT}"
+        )
+        return True
+
+    def _halt_motion(self) -> None:
+        """Hand the arm a stop motion after a fault (lock held); a failure is logged."""
+        if self._robot is None:
+            return
+        try:
+            self._move(self._robot, franky.JointStopMotion())
+        except Exception as exc:  # franky.Exception, or its planner's RuntimeError
+            log.warning("franka: the stop after the fault failed: %s", " ".join(str(exc).split()))
 
     def _note_rest(self, m: Measurement) -> None:
         """After a watchdog stop, the time from the lapse to the arm at rest (the figure)."""

@@ -15,6 +15,8 @@ import threading
 
 import franky
 
+from .scheduling import scheduling_kept
+
 log = logging.getLogger("shared.robot.franka")
 
 #: How often the opening is read [s].
@@ -45,7 +47,9 @@ class Hand:
     def connect(cls, address: str) -> Hand | None:
         """The hand at ``address``, or None (logged) when there is none."""
         try:
-            return cls(franky.Gripper(address))
+            with scheduling_kept("connecting to the hand"):
+                gripper = franky.Gripper(address)
+            return cls(gripper)
         except franky.Exception as exc:
             log.warning("franka: no hand at %s (%s): gripper commands are skipped", address, exc)
             return None

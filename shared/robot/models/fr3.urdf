@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Franka Research 3 for this project: joint origins, axes, position and velocity limits as in franka_description (Apache-2.0, Franka Robotics GmbH), the flange 0.107 m beyond joint 7, the Franka Hand turned -45 deg about z, tool centre point `tcp` 0.1034 m beyond the flange (libfranka's default F_T_EE for the hand: the tool pose franky reports). Collision bodies are cylinders, spheres and boxes written for this project around the housings (not the maker's meshes); masses rough. -->
+<!-- Franka Research 3 for this project: joint origins, axes and velocity limits as in franka_description (Apache-2.0, Franka Robotics GmbH); position limits the FR3's joint space limits that libfranka enforces (Franka's robot and interface specifications; the same in franky-sim's MuJoCo model), narrower than franka_description's mechanical ones, which the arm refuses to be commanded to; the flange 0.107 m beyond joint 7, the Franka Hand turned -45 deg about z, tool centre point `tcp` 0.1034 m beyond the flange (libfranka's default F_T_EE for the hand: the tool pose franky reports). Collision bodies are cylinders, spheres and boxes written for this project around the housings (not the maker's meshes); masses rough. -->
 <robot name="fr3">
   <link name="link0">
     <inertial><origin xyz="0 0 0"/><mass value="2.4"/><inertia ixx="0.024" ixy="0" ixz="0" iyy="0.024" iyz="0" izz="0.024"/></inertial>
@@ -17,7 +17,7 @@
     <parent link="link0"/><child link="link1"/>
     <origin xyz="0 0 0.333" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.9007" upper="2.9007" velocity="2.62" effort="87"/>
+    <limit lower="-2.7437" upper="2.7437" velocity="2.62" effort="87"/>
   </joint>
   <link name="link2">
     <inertial><origin xyz="0 0 0"/><mass value="2.9"/><inertia ixx="0.029" ixy="0" ixz="0" iyy="0.029" iyz="0" izz="0.029"/></inertial>
@@ -28,7 +28,7 @@
     <parent link="link1"/><child link="link2"/>
     <origin xyz="0 0 0" rpy="-1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-1.8361" upper="1.8361" velocity="2.62" effort="87"/>
+    <limit lower="-1.7837" upper="1.7837" velocity="2.62" effort="87"/>
   </joint>
   <link name="link3">
     <inertial><origin xyz="0 0 0"/><mass value="2.2"/><inertia ixx="0.022" ixy="0" ixz="0" iyy="0.022" iyz="0" izz="0.022"/></inertial>
@@ -52,7 +52,7 @@
     <parent link="link3"/><child link="link4"/>
     <origin xyz="0.0825 0 0" rpy="1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.077" upper="-0.1169" velocity="2.62" effort="87"/>
+    <limit lower="-3.0421" upper="-0.1518" velocity="2.62" effort="87"/>
   </joint>
   <link name="link5">
     <inertial><origin xyz="0 0 0"/><mass value="2.3"/><inertia ixx="0.023" ixy="0" ixz="0" iyy="0.023" iyz="0" izz="0.023"/></inertial>
@@ -65,7 +65,7 @@
     <parent link="link4"/><child link="link5"/>
     <origin xyz="-0.0825 0.384 0" rpy="-1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-2.8763" upper="2.8763" velocity="5.26" effort="12"/>
+    <limit lower="-2.8065" upper="2.8065" velocity="5.26" effort="12"/>
   </joint>
   <link name="link6">
     <inertial><origin xyz="0 0 0"/><mass value="1.8"/><inertia ixx="0.018" ixy="0" ixz="0" iyy="0.018" iyz="0" izz="0.018"/></inertial>
@@ -78,7 +78,7 @@
     <parent link="link5"/><child link="link6"/>
     <origin xyz="0 0 0" rpy="1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="0.4398" upper="4.6216" velocity="4.18" effort="12"/>
+    <limit lower="0.5445" upper="4.5169" velocity="4.18" effort="12"/>
   </joint>
   <link name="link7">
     <inertial><origin xyz="0 0 0"/><mass value="0.8"/><inertia ixx="0.008" ixy="0" ixz="0" iyy="0.008" iyz="0" izz="0.008"/></inertial>
@@ -89,7 +89,7 @@
     <parent link="link6"/><child link="link7"/>
     <origin xyz="0.088 0 0" rpy="1.5707963267949 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit lower="-3.0508" upper="3.0508" velocity="5.26" effort="12"/>
+    <limit lower="-3.0159" upper="3.0159" velocity="5.26" effort="12"/>
   </joint>
   <link name="flange"/>
   <joint name="flange_joint" type="fixed"><parent link="link7"/><child link="flange"/><origin xyz="0 0 0.107" rpy="0 0 0"/></joint>

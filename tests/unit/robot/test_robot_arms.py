@@ -31,7 +31,16 @@ def test_the_franka_arms_share_their_kinematics_and_differ_in_their_limits() -> 
     fr3, panda = resolve_arm("fr3"), resolve_arm("panda")
     q = ready_joints(fr3)
     np.testing.assert_allclose(fr3.fk(q), panda.fk(q), atol=1e-12)
-    assert fr3.limits.upper[5] == pytest.approx(4.6216) and panda.limits.upper[5] == 3.7525
+    assert fr3.limits.upper[5] == pytest.approx(4.5169) and panda.limits.upper[5] == 3.7525
+    # The FR3's joint space limits as libfranka enforces them (Franka's interface
+    # specifications), not franka_description's wider mechanical ones: a plan out to those
+    # left the arm standing still under a motion that never ended.
+    np.testing.assert_allclose(
+        fr3.limits.upper, [2.7437, 1.7837, 2.9007, -0.1518, 2.8065, 4.5169, 3.0159]
+    )
+    np.testing.assert_allclose(
+        fr3.limits.lower, [-2.7437, -1.7837, -2.9007, -3.0421, -2.8065, 0.5445, -3.0159]
+    )
     assert fr3.n_joints == 7 and resolve_arm("ur5e").n_joints == 6
 
 
