@@ -52,8 +52,8 @@ test: $(STAMP) lint types unit integration e2e ## Lint, type-check and run the t
 unit: $(STAMP) $(KERNELS) ## Unit tests: pure functions, cores and handlers; no sockets, no processes (< 30 s)
 	$(BIN)/pytest tests/unit -n 2
 
-integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time
-	$(BIN)/pytest tests/integration
+integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time (two workers: they mostly wait)
+	$(BIN)/pytest tests/integration -n 2
 
 e2e: $(STAMP) $(KERNELS) ## End-to-end tests: the launched stack driven by pbd
 	$(BIN)/pytest tests/e2e

@@ -8,12 +8,17 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from launched_stack import launched
 from service_procs import REPO
 
 from services.launcher.supervisor import RestartPolicy, describe_exit
 
 PBD = str(Path(sys.executable).with_name("pbd"))
+
+# A fault run of make soak (in .ci/run): the crash loop's doubling delays take ~40 s to watch; the
+# restart policy itself is unit-tested (tests/unit/launcher).
+pytestmark = pytest.mark.soak
 
 # The hub, and a second "service" that exits at once: a hub given an endpoint it cannot parse.
 MANIFEST = """\

@@ -48,8 +48,10 @@ class Service:
     def log_text(self) -> str:
         return self.log.read_text(errors="replace")
 
-    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 2.0) -> float:
-        """Send ``sig`` and return how long the process took to exit [s]; fail after timeout."""
+    def stop(self, sig: int = signal.SIGINT, timeout_s: float = 5.0) -> float:
+        """Send ``sig`` and return how long the process took to exit [s]; fail after timeout
+        (a service that hangs at exit never ends; 5 s leaves room for two test workers on two
+        cores, where a TLS hub took over 2 s to close its sessions)."""
         start = time.monotonic()
         self.proc.send_signal(sig)
         try:
