@@ -100,7 +100,7 @@ shots-deps: ## Install what make shots and make render need (root, Debian: mesa-
 shots: $(STAMP) ## The views of a run as PNGs in recordings/<run-id>/shots/, no display needed (RUN=<run-id>; default: the newest)
 	@$(BIN)/python -m services.launcher.shots $(if $(RUN),--run $(RUN))
 
-render: $(STAMP) $(KERNELS) ## The rendering checks: make shots on two known runs (~2 min)
+render: $(STAMP) $(KERNELS) ## The rendering checks: make shots on two known runs, make up VIEWER=web in headless Chromium (~4 min)
 	$(BIN)/pytest tests/render
 
 pictures: $(STAMP) $(KERNELS) ## Re-make docs/images/ from a scripted run of the README (~4 min)
