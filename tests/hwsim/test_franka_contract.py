@@ -159,6 +159,19 @@ def test_a_retarget_joins_at_the_current_progress_and_ends_on_the_new_path(
     assert float(np.linalg.norm(end[:3] - shifted.poses[-1, :3])) <= 0.002
 
 
+def test_a_new_trajectory_after_finishing_starts_from_its_beginning(driver: RobotDriver) -> None:
+    there = sideways(driver.state().tool_pose, 0.04, 1.0)
+    driver.execute(there)
+    _until(driver, Motion.FINISHED, "the first trajectory's end")
+    back = ToolTrajectory(there.times, there.poses[::-1].copy())
+    driver.execute(back)
+    state = driver.state()
+    assert state.motion is Motion.EXECUTING and state.progress == pytest.approx(0.0, abs=0.05)
+    _until(driver, Motion.FINISHED, "the way back")
+    end = driver.state().tool_pose[:3]
+    assert float(np.linalg.norm(end - there.poses[0, :3])) <= 0.002
+
+
 def test_disconnect_stops_the_motion(sim: FrankySim) -> None:
     d = connect(sim.address)
     d.execute(sideways(d.state().tool_pose, -0.08, 2.0))
