@@ -37,12 +37,18 @@ EYE_TARGET = (0.36, 0.0, 0.18)
 #: The names of the views, in the order :func:`default_blueprint` lays them out.
 VIEW_NAMES = ("scene", "camera", "energy", "residual", "events")
 
-#: Entities in the 3-D view but hidden at first: too dense, or on top of what matters.
+#: The robot names of the bundled arms' URDFs (shared/robot/models): the robot service's model
+#: of each is logged under ``robot/<name>/``, its collision shapes under ``collision_geometries``.
+#: An arm of one's own (``--arm PATH.urdf``) shows its collision shapes until hidden by hand.
+ARM_NAMES = ("lwr7", "fr3", "panda", "ur5e")
+
+#: Entities in the 3-D view but hidden at first: too dense, or on top of what matters (an arm's
+#: collision shapes cover its visual meshes).
 HIDDEN_IN_SCENE = (
     paths.ENGINE_REFERENCE_LINKS,
     paths.ENGINE_OBSTACLE_LINKS,
     paths.ENGINE_PARTICLES,
-    f"{paths.ROBOT}/lwr7/collision_geometries",
+    *(f"{paths.ROBOT}/{name}/collision_geometries" for name in ARM_NAMES),
 )
 
 

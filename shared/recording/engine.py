@@ -90,14 +90,21 @@ class EngineLogger:
             )
 
     def log_demonstration(self, demo: Demonstration) -> None:
-        """The demonstrated trajectory as a static green line strip, labelled."""
+        """The demonstrated trajectory as a static green line strip, labelled at its first
+        sample: a strip's own label sits at the middle of its extent, where the adapted
+        trajectory's does when the two paths are alike, and the two labels covered each other."""
         if not self.recorder.enabled:
             return
+        positions = demo.poses[:, :3].astype(np.float32)
         self.recorder.log(
-            paths.ENGINE_DEMONSTRATION,
-            rr.LineStrips3D(
-                [demo.poses[:, :3].astype(np.float32)],
+            paths.ENGINE_DEMONSTRATION, rr.LineStrips3D([positions], colors=[GREEN]), static=True
+        )
+        self.recorder.log(
+            paths.ENGINE_DEMONSTRATION_LABEL,
+            rr.Points3D(
+                positions[:1],
                 colors=[GREEN],
+                radii=[0.004],
                 labels=["demonstration"],
                 show_labels=True,
             ),

@@ -22,6 +22,7 @@ SOURCE_TIME = "source_time"
 # -- engine -----------------------------------------------------------------------------------
 ENGINE_ADAPTED = "engine/trajectory/adapted"
 ENGINE_DEMONSTRATION = "engine/trajectory/demonstration"
+ENGINE_DEMONSTRATION_LABEL = "engine/trajectory/demonstration/label"
 ENGINE_FRAMES = "engine/trajectory/frames"
 ENGINE_PARTICLES = "engine/particles"
 ENGINE_REFERENCE_LINKS = "engine/links/reference"

@@ -66,6 +66,11 @@ def test_demonstration_is_static(engine_run: tuple[Path, ParticleSimulation]) ->
     np.testing.assert_allclose(
         strip_points(demo.values[0]), sim.demonstration.poses[:, :3], atol=F32_TOL
     )
+    # Its label on a point of its own at the first sample, not mid-strip under the adapted's.
+    label = rows(path, paths.ENGINE_DEMONSTRATION_LABEL, "Points3D:labels", static=True)
+    at = rows(path, paths.ENGINE_DEMONSTRATION_LABEL, "Points3D:positions", static=True)
+    assert label.values == [["demonstration"]]
+    np.testing.assert_allclose(at.array(0)[0], sim.demonstration.poses[0, :3], atol=F32_TOL)
 
 
 def test_heavy_parts_every_kth_iteration(engine_run: tuple[Path, ParticleSimulation]) -> None:
