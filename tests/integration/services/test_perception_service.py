@@ -91,6 +91,22 @@ class Watch:
         wait_until(ready, 10.0, what)
         return found[0]
 
+    def scene_arriving_after(
+        self, ok: Callable[[SceneUpdate], bool], after: float, what: str
+    ) -> SceneUpdate:
+        """The first scene update *received* after ``after`` [s, Unix] for which ``ok`` holds
+        (a scene sent again carries the time of the frame it goes out with, which a loaded
+        perception may have taken before ``after``: it failed that way on two test workers)."""
+        found: list[SceneUpdate] = []
+
+        def ready() -> bool:
+            with self.lock:
+                found.extend(m for at, m in self.scenes if at > after and ok(m))
+            return bool(found)
+
+        wait_until(ready, 10.0, what)
+        return found[0]
+
 
 @dataclass
 class Perception:
@@ -231,7 +247,9 @@ def test_an_engine_token_appearing_gets_the_current_scene_again(
     with client_session(perception.endpoint) as engine:
         token = engine.liveliness().declare_token(TOPICS.alive("engine"))
         try:
-            scene = watch.scene_where(lambda m: near(m, "cup", cup), appeared, "the scene again")
+            scene = watch.scene_arriving_after(
+                lambda m: near(m, "cup", cup), appeared, "the scene again"
+            )
         finally:
             token.undeclare()  # type: ignore[no-untyped-call]
     assert scene.lost == ()
