@@ -52,14 +52,14 @@ test: $(STAMP) lint types unit integration e2e ## Lint, type-check and run the t
 unit: $(STAMP) $(KERNELS) ## Unit tests: pure functions, cores and handlers; no sockets, no processes (< 30 s)
 	$(BIN)/pytest tests/unit -n 2
 
-integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time (two workers: they mostly wait)
-	$(BIN)/pytest tests/integration -n 2
+integration: $(STAMP) $(KERNELS) ## Integration tests: real Zenoh on loopback, real SQLite, one service at a time (serial: on two workers, timing checks of the security and perception tests failed in CI)
+	$(BIN)/pytest tests/integration
 
 e2e: $(STAMP) $(KERNELS) ## End-to-end tests: the launched stack driven by pbd
 	$(BIN)/pytest tests/e2e
 
 # PBD_FUZZ_EXAMPLES: payloads per key of the property-based fuzzing (the default run uses fewer).
-soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~8 min on an idle 2-core machine): kills, store crashes, 1 kHz scenes, fuzzing
+soak: $(STAMP) $(KERNELS) ## The long fault and flood runs (~11 min on an idle 2-core machine): kills, supervision, a crash loop, store crashes, 1 kHz scenes, fuzzing
 	PBD_FUZZ_EXAMPLES=1000 $(BIN)/pytest -m soak -s
 
 test-hw-sim: $(FRANKA) $(KERNELS) ## The franka backend against franky-sim (the libfranka protocol from MuJoCo) on loopback: contract, execution, teaching

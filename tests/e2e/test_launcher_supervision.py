@@ -33,6 +33,9 @@ from shared.contract.messages import EngineStatus
 from shared.contract.session import request
 from shared.recording.segments import segments
 
+# A fault run of make soak (in .ci/run): a supervised stack of its own with warm spares, ~45 s.
+pytestmark = pytest.mark.soak
+
 
 @pytest.fixture(scope="module")
 def up(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Up]:

@@ -275,7 +275,7 @@ def test_connecting_leaves_the_callers_scheduling_and_the_control_loop_gets_the_
             pytest.skip("this process may not raise a thread's priority (not root, no rtprio)")
         d.execute(sideways(d.state().tool_pose, 0.03, 1.0))
         wait_until(lambda: (d.state().progress or 0.0) > 0.1, DONE_S, "the motion")
-        policies = [_policy(tid) for tid in os.listdir("/proc/self/task")]
+        policies = [p for tid in os.listdir("/proc/self/task") if (p := _policy(tid))]
         assert (raised.policy, raised.priority) in policies, policies
         assert (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority) == before
         _until(d, Motion.FINISHED, "the end")
@@ -283,7 +283,12 @@ def test_connecting_leaves_the_callers_scheduling_and_the_control_loop_gets_the_
         d.disconnect()
 
 
-def _policy(tid: str) -> tuple[int, int]:
-    """(policy, real-time priority) of a thread of this process, from /proc (proc(5))."""
-    fields = Path(f"/proc/self/task/{tid}/stat").read_text().rsplit(")", 1)[1].split()
+def _policy(tid: str) -> tuple[int, int] | None:
+    """(policy, real-time priority) of a thread of this process, from /proc (proc(5)); None
+    for a thread that ended meanwhile."""
+    try:
+        stat = Path(f"/proc/self/task/{tid}/stat").read_text()
+    except FileNotFoundError:
+        return None
+    fields = stat.rsplit(")", 1)[1].split()
     return int(fields[38]), int(fields[37])  # fields 41 (policy) and 40 (rt_priority)

@@ -6,8 +6,11 @@ pictures. For the web viewer check of ``make render``; Chromium draws WebGL with
 from __future__ import annotations
 
 import base64
+import http.client
 import itertools
 import json
+import os
+import signal
 import subprocess
 import tempfile
 import time
@@ -47,8 +50,8 @@ class Page:
         ident = next(self._ids)
         self._ws.send(json.dumps({"id": ident, "method": method, "params": params}))
         deadline = time.monotonic() + CALL_TIMEOUT_S
-        while time.monotonic() < deadline:
-            message = json.loads(self._ws.recv(timeout=CALL_TIMEOUT_S))
+        while (left := deadline - time.monotonic()) > 0:
+            message = json.loads(self._ws.recv(timeout=left))
             if message.get("id") == ident:
                 if "error" in message:
                     raise RuntimeError(f"{method}: {message['error']}")
@@ -75,7 +78,8 @@ class Page:
 def headless_page(chromium: str, url: str, width: int = 1600, height: int = 1000) -> Iterator[Page]:
     """Start Chromium on a free DevTools port, open ``url`` in its tab, stop it after."""
     port = free_port()
-    with tempfile.TemporaryDirectory(prefix="pbd-chromium-") as profile:
+    # Its helpers may still write to the profile as it goes: a leftover is not the test's fault.
+    with tempfile.TemporaryDirectory(prefix="pbd-chromium-", ignore_cleanup_errors=True) as profile:
         argv = [
             chromium,
             *FLAGS,
@@ -84,15 +88,19 @@ def headless_page(chromium: str, url: str, width: int = 1600, height: int = 1000
             f"--window-size={width},{height}",
             "about:blank",
         ]
-        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        proc = subprocess.Popen(  # its own process group: its helpers are stopped with it
+            argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+        )
         try:
             tabs: list[dict[str, Any]] = []
 
             def listening() -> bool:
+                if proc.poll() is not None:
+                    raise RuntimeError(f"chromium exited at start (status {proc.returncode})")
                 try:
                     with urllib.request.urlopen(f"http://127.0.0.1:{port}/json", timeout=2) as r:
                         tabs[:] = json.load(r)
-                except OSError:
+                except (OSError, ValueError, http.client.HTTPException):
                     return False
                 return any(t.get("type") == "page" for t in tabs)
 
@@ -105,9 +113,18 @@ def headless_page(chromium: str, url: str, width: int = 1600, height: int = 1000
                 page.call("Page.navigate", url=url)
                 yield page
         finally:
-            proc.terminate()
-            try:
-                proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(5.0)
+            _stop_group(proc)
+
+
+def _stop_group(proc: subprocess.Popen[bytes]) -> None:
+    """SIGTERM Chromium's process group, SIGKILL it if it lingers."""
+    for sig, wait_s in ((signal.SIGTERM, 10.0), (signal.SIGKILL, 5.0)):
+        try:
+            os.killpg(proc.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            proc.wait(wait_s)
+            return
+        except subprocess.TimeoutExpired:
+            continue

@@ -210,7 +210,9 @@ class FrankaDriver:
                 raise NotConnected("FrankaDriver: call connect() first")
             m = self._last
             age = self._clock() - m.time
-            if age > STALL_S and self._fault is None:  # the monitor is blocked reading the arm
+            # The monitor blocked reading the arm mid-motion (at rest, or just after a recovery
+            # while the monitor backs off, an old reading is no danger).
+            if age > STALL_S and self._fault is None and self._motion is Motion.EXECUTING:
                 self._fail(
                     f"no state from the arm for {age:.1f} s (the driver's monitor is blocked "
                     f"reading it); "
@@ -332,7 +334,7 @@ class FrankaDriver:
         the retiming must slow the plan down to what the arm will really run. Positions are
         planned :data:`POSITION_MARGIN_RAD` inside the model's limits."""
         franky_limits = np.array(robot.joint_velocity_limit.max, dtype=np.float64).reshape(-1)
-        limits = self._planner.limits
+        limits = self.arm.limits  # the model's: a reconnect must not narrow them again
         velocity = limits.velocity
         if franky_limits.shape == limits.velocity.shape:
             velocity = np.minimum(limits.velocity, franky_limits)
@@ -474,6 +476,7 @@ class FrankaDriver:
             f"the arm's state stopped advancing: its clock stood at {m.robot_time:.3f} s for "
             f"{still:.1f} s during the motion (the control loop lost the arm); {RECOVER_HINT}"
         )
+        self._halt_motion()  # should the loop come back, the old motion must not run on unwatched
         return True
 
     def _halt_motion(self) -> None:

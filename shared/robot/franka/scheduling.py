@@ -81,10 +81,11 @@ def scheduled(scheduling: Scheduling | None) -> Iterator[None]:
     before = Scheduling.current()
     try:
         scheduling.apply()
+        raised = True
     except PermissionError:
-        yield
-        return
+        raised = False
     try:
         yield
     finally:
-        before.apply()
+        if raised:
+            before.apply()
