@@ -20,6 +20,7 @@ from typing import NoReturn
 from shared.contract.session import RUST_LOG_DEFAULT
 from shared.errors import PbdError
 
+from . import interrupt
 from .console import UsageError, error
 from .registry import COMMANDS, Command, load_command
 
@@ -101,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
     ``--timeout`` (``pbd watch --timeout 3`` from a shell ends ~3 s after it began); for an
     ``argv`` given by a caller, the call."""
     started = time.monotonic() - (_since_start_s() if argv is None else 0.0)
+    if argv is None:  # the process's own command line (not a caller's in-process call)
+        interrupt.install()
     # Before any command module imports rerun, which reads it then (RUST_LOG_DEFAULT says why).
     os.environ.setdefault("RUST_LOG", RUST_LOG_DEFAULT)
     words = sys.argv[1:] if argv is None else argv
