@@ -9,6 +9,8 @@ clock, so the deadlines are generous and no check depends on wall-clock speed.
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -187,48 +189,49 @@ def test_disconnect_stops_the_motion(sim: FrankySim) -> None:
         again.disconnect()
 
 
-def test_a_lost_arm_is_a_fault_with_its_reason_and_recovery_is_explicit() -> None:
+@contextmanager
+def _moving_on_a_simulator_of_its_own() -> Iterator[tuple[FrankySim, RobotDriver]]:
+    """A simulator for this test alone (it will be harmed) and a driver 0.2 s into a motion."""
     with franky_sim() as own:
         d = connect(own.address)
         try:
             d.execute(sideways(d.state().tool_pose, 0.08, 3.0))
             wait_until(lambda: (d.state().progress or 0.0) > 0.2, DONE_S, "0.2 s in")
-            own.kill()
-            _until(d, Motion.FAULT, "the fault")
-            fault = d.state().fault
-            assert fault is not None and "connection to the arm failed" in fault
-            assert "pbd robot recover" in fault
-            with pytest.raises(DriverError, match="error state"):
-                d.execute(sideways(d.state().tool_pose, 0.01, 1.0))
-            with pytest.raises(DriverError, match="recovery failed"):
-                d.recover()
+            yield own, d
         finally:
             d.disconnect()
+
+
+def test_a_lost_arm_is_a_fault_with_its_reason_and_recovery_is_explicit() -> None:
+    with _moving_on_a_simulator_of_its_own() as (own, d):
+        own.kill()
+        _until(d, Motion.FAULT, "the fault")
+        fault = d.state().fault
+        assert fault is not None and "connection to the arm failed" in fault
+        assert "pbd robot recover" in fault
+        with pytest.raises(DriverError, match="error state"):
+            d.execute(sideways(d.state().tool_pose, 0.01, 1.0))
+        with pytest.raises(DriverError, match="recovery failed"):
+            d.recover()
 
 
 def test_a_frozen_arm_is_a_fault_with_its_reason_not_an_endless_motion() -> None:
     # The simulator stopped mid-motion (SIGSTOP) stands for a control loop that lost the arm:
     # the driver must say so within its stall time, not report "executing" for ever.
-    with franky_sim() as own:
-        d = connect(own.address)
+    with _moving_on_a_simulator_of_its_own() as (own, d):
+        own.pause()
         try:
-            d.execute(sideways(d.state().tool_pose, 0.08, 3.0))
-            wait_until(lambda: (d.state().progress or 0.0) > 0.2, DONE_S, "0.2 s in")
-            own.pause()
-            try:
-                _until(d, Motion.FAULT, "the fault")
-            finally:
-                own.resume()
-            fault = d.state().fault
-            assert fault is not None and "pbd robot recover" in fault, fault
-            # libfranka's own receive timeout usually comes first; the driver's stall checks
-            # (the arm's clock standing still, no state at all) are the net beneath it.
-            reasons = ("UDP receive", "stopped advancing", "no state from the arm")
-            assert any(r in fault for r in reasons), fault
-            with pytest.raises(DriverError, match="error state"):
-                d.execute(sideways(d.state().tool_pose, 0.01, 1.0))
+            _until(d, Motion.FAULT, "the fault")
         finally:
-            d.disconnect()
+            own.resume()
+        fault = d.state().fault
+        assert fault is not None and "pbd robot recover" in fault, fault
+        # libfranka's own receive timeout usually comes first; the driver's stall checks
+        # (the arm's clock standing still, no state at all) are the net beneath it.
+        reasons = ("UDP receive", "stopped advancing", "no state from the arm")
+        assert any(r in fault for r in reasons), fault
+        with pytest.raises(DriverError, match="error state"):
+            d.execute(sideways(d.state().tool_pose, 0.01, 1.0))
 
 
 class _NeverEnding:

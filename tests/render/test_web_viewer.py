@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import re
 import shutil
-import time
 from pathlib import Path
 
 import cv2
@@ -20,6 +19,7 @@ import numpy as np
 import pytest
 from headless_browser import Page, headless_page
 from launched_stack import launched
+from service_procs import wait_until
 
 #: Until the viewer's WebAssembly has started (its DOM "Loading …" screen is gone) [s].
 APP_TIMEOUT_S = 240.0
@@ -45,18 +45,17 @@ def _scene_colours(shot: Path) -> tuple[int, int, int]:
 
 
 def _until_scene(page: Page, out: Path) -> tuple[Path, tuple[int, int, int]]:
-    deadline = time.monotonic() + SCENE_TIMEOUT_S
-    k = 0
-    while True:
-        shot = page.screenshot(out / f"web-{k:03d}.png")
-        found = _scene_colours(shot)
-        colours, green, red = found
-        if colours > 200 and green > 300 and red > 300:
-            return shot, found
-        if time.monotonic() > deadline:
-            pytest.fail(f"the web viewer's scene stayed empty: {found} in {shot}")
-        k += 1
-        time.sleep(5.0)
+    """Pictures every 5 s until the scene view shows the run; the last one and its colours."""
+    taken: list[tuple[Path, tuple[int, int, int]]] = []
+
+    def drawn() -> bool:
+        shot = page.screenshot(out / f"web-{len(taken):03d}.png")
+        taken.append((shot, _scene_colours(shot)))
+        colours, green, red = taken[-1][1]
+        return colours > 200 and green > 300 and red > 300
+
+    wait_until(drawn, SCENE_TIMEOUT_S, "the web viewer's scene to show the run", poll_s=5.0)
+    return taken[-1]
 
 
 def test_the_web_viewer_of_make_up_draws_the_live_run(tmp_path: Path) -> None:
@@ -69,11 +68,12 @@ def test_the_web_viewer_of_make_up_draws_the_live_run(tmp_path: Path) -> None:
         url = found.group(1)
         assert url.startswith("http://127.0.0.1:9090/?url=rerun%2Bhttp")
         with headless_page(chromium, url) as page:
-            deadline = time.monotonic() + APP_TIMEOUT_S
             canvas = "!!document.querySelector('canvas')"
-            while "Loading" in page.text() or not page.evaluate(canvas):
-                if time.monotonic() > deadline:
-                    pytest.fail(f"the web viewer did not start: {page.text()[:200]!r}")
-                time.sleep(2.0)
+            wait_until(
+                lambda: "Loading" not in page.text() and bool(page.evaluate(canvas)),
+                APP_TIMEOUT_S,
+                "the web viewer's WebAssembly to start",
+                poll_s=2.0,
+            )
             shot, (colours, green, red) = _until_scene(page, tmp_path)
     print(f"web viewer: {shot} ({colours} colours, {green} green, {red} red pixels in the scene)")
