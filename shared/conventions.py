@@ -42,13 +42,19 @@ class PoseError(PbdError, ValueError):
 
 def quaternion_norms(poses: Array) -> Array:
     """The quaternion length of every pose of ``poses`` (…, 7) [-], shape (…)."""
-    return np.asarray(np.linalg.norm(poses[..., 3:], axis=-1), dtype=np.float64)
+    q = poses[..., 3:]
+    # What np.linalg.norm computes for real input, to the bit, without its dispatch (a third of
+    # validating a single pose).
+    return np.asarray(np.sqrt(np.add.reduce(q * q, axis=-1)), dtype=np.float64)
 
 
 def first_off_unit(norms: Array) -> int | None:
     """The flat index of the first quaternion length off 1 by more than the tolerance, or None."""
-    bad = np.abs(np.atleast_1d(norms) - 1.0) > QUAT_NORM_TOLERANCE
-    return int(np.flatnonzero(bad.ravel())[0]) if bad.any() else None
+    off = np.abs(np.atleast_1d(norms) - 1.0)
+    if not off.size or off.max() <= QUAT_NORM_TOLERANCE:  # the common case, in one reduction
+        return None
+    bad = np.flatnonzero((off > QUAT_NORM_TOLERANCE).ravel())  # NaN lengths are not "off"
+    return int(bad[0]) if bad.size else None
 
 
 def normalised(poses: Array, norms: Array) -> Array:

@@ -188,9 +188,9 @@ class SceneWorker:
         built is a throttled warning, and the other still goes out."""
         now = time.time()
         traj = None if status_only else self._build("trajectory", self.core.trajectory, now)
-        status = self._build("status", self.core.status, now)
-        if traj is not None:
+        if traj is not None:  # first: the status (~0.2 ms to build) is not on the latency path
             self._traj_pub.put(encode(traj))
+        status = self._build("status", self.core.status, now)
         if status is not None:
             self._status_pub.put(encode(status))
         if (

@@ -250,6 +250,10 @@ def _shown(value: Any) -> str:
     return repr(value[:80]) if isinstance(value, str) else f"a {type(value).__name__}"
 
 
+#: A field's conversion: the decoded value and its path (for messages) → the field's value.
+_Converter = typing.Callable[[Any, str], Any]
+
+
 @functools.cache
 def _hints(cls: type) -> dict[str, Any]:
     return typing.get_type_hints(cls)
@@ -257,40 +261,89 @@ def _hints(cls: type) -> dict[str, Any]:
 
 def _build(cls: type, data: Any, path: str) -> Any:
     """Construct dataclass ``cls`` from a decoded map, converting nested fields by type hint."""
-    if not isinstance(data, dict):
-        raise DecodeError(f"{path or 'body'}: expected a map of {cls.__name__} fields")
-    hints = _hints(cls)
-    kwargs: dict[str, Any] = {}
-    for fld in dataclasses.fields(cls):
-        where = f"{path}.{fld.name}" if path else fld.name
-        if fld.name in data:
-            kwargs[fld.name] = _convert(hints[fld.name], data[fld.name], where)
-        elif fld.default is dataclasses.MISSING and fld.default_factory is dataclasses.MISSING:
-            raise DecodeError(f"field {where} is missing")
-    return cls(**kwargs)
+    return _converter(cls)(data, path)
 
 
-def _convert(tp: Any, value: Any, path: str) -> Any:
+@functools.cache
+def _converter(tp: Any) -> _Converter:
+    """The conversion of a decoded value to type hint ``tp``, worked out once per hint.
+
+    Reading the hints (``get_origin``, ``get_args``, the dataclass fields) on every value was a
+    third of decoding a scene update; the closures below do it once per message class.
+    """
     origin = typing.get_origin(tp)
     args = typing.get_args(tp)
     if origin in (types.UnionType, typing.Union):  # X | None
-        if value is None:
-            return None
-        (inner,) = [a for a in args if a is not type(None)]
-        return _convert(inner, value, path)
+        (inner_tp,) = [a for a in args if a is not type(None)]
+        inner = _converter(inner_tp)
+
+        def optional(value: Any, path: str) -> Any:
+            return None if value is None else inner(value, path)
+
+        return optional
+    if dataclasses.is_dataclass(tp):
+        return _record_converter(typing.cast(type, tp))
+    if origin is tuple:
+        item = _converter(args[0])
+
+        def sequence(value: Any, path: str) -> Any:
+            _present(value, path)
+            if not isinstance(value, list):
+                raise DecodeError(f"field {path}: expected an array")
+            return tuple(item(v, f"{path}[{i}]") for i, v in enumerate(value))
+
+        return sequence
+    if origin in (Mapping, dict):
+        entry = _converter(args[1])
+
+        def mapping(value: Any, path: str) -> Any:
+            _present(value, path)
+            if not isinstance(value, dict):
+                raise DecodeError(f"field {path}: expected a map")
+            return {k: entry(v, f"{path}.{k}") for k, v in value.items()}
+
+        return mapping
+
+    def scalar(value: Any, path: str) -> Any:
+        # Scalars, arrays and Any: the message's own checks decide, and name the field.
+        _present(value, path)
+        return value
+
+    return scalar
+
+
+def _record_converter(cls: type) -> _Converter:
+    """The conversion of a decoded map to dataclass ``cls``, field by field."""
+    hints = _hints(cls)
+    fields = tuple(
+        (
+            fld.name,
+            _converter(hints[fld.name]),
+            fld.default is dataclasses.MISSING and fld.default_factory is dataclasses.MISSING,
+        )
+        for fld in dataclasses.fields(cls)
+    )
+
+    def record(data: Any, path: str) -> Any:
+        if path:  # a nested record: nil and bad extensions are refused as for any field
+            _present(data, path)
+        if not isinstance(data, dict):
+            raise DecodeError(f"{path or 'body'}: expected a map of {cls.__name__} fields")
+        kwargs: dict[str, Any] = {}
+        for name, convert, required in fields:
+            where = f"{path}.{name}" if path else name
+            if name in data:
+                kwargs[name] = convert(data[name], where)
+            elif required:
+                raise DecodeError(f"field {where} is missing")
+        return cls(**kwargs)
+
+    return record
+
+
+def _present(value: Any, path: str) -> None:
+    """Refuse nil where a value must be, and an array extension that failed to unpack."""
     if value is None:
         raise DecodeError(f"field {path}: must not be nil")
     if isinstance(value, _BadExt):
         raise DecodeError(f"field {path}: {value.reason}")
-    if dataclasses.is_dataclass(tp):
-        return _build(typing.cast(type, tp), value, path)
-    if origin is tuple:
-        if not isinstance(value, list):
-            raise DecodeError(f"field {path}: expected an array")
-        return tuple(_convert(args[0], v, f"{path}[{i}]") for i, v in enumerate(value))
-    if origin in (Mapping, dict):
-        if not isinstance(value, dict):
-            raise DecodeError(f"field {path}: expected a map")
-        return {k: _convert(args[1], v, f"{path}.{k}") for k, v in value.items()}
-    # Scalars, arrays and Any: the message's own checks decide, and name the field.
-    return value

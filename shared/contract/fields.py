@@ -174,7 +174,7 @@ def array(
     if arr.ndim and arr.shape[0] > MAX_SAMPLES:
         raise InvalidMessage(f"{path}: {arr.shape[0]} rows, at most {MAX_SAMPLES} allowed")
     bad = np.isinf(arr) if allow_nan else ~np.isfinite(arr)
-    if np.any(bad):
+    if bad.any():
         first = int(np.flatnonzero(bad.ravel())[0])
         what = "infinite" if allow_nan else "NaN or infinite"
         raise InvalidMessage(f"{path}: {what} value at flat index {first}")
@@ -201,7 +201,7 @@ def poses(value: Any, path: str, rows: bool) -> Array:
         )
     # Only quaternions visibly off unit length are rescaled: rescaling a unit one changes its last
     # bit, and the values would then drift on every encode/decode hop.
-    if np.any(np.abs(norms - 1.0) > QUAT_EXACT_TOLERANCE):
+    if arr.size and np.abs(norms - 1.0).max() > QUAT_EXACT_TOLERANCE:
         arr = normalised(arr, norms)
         arr.flags.writeable = False
     return arr
