@@ -49,7 +49,7 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
         lambda a: scale.run(),
     ),
     "latency": (
-        "scene update → converged trajectory over Zenoh (n = 1,000), then 30 Hz updates",
+        "scene update → converged trajectory over Zenoh (n = 1,000), a 30 Hz soak, then 100 Hz",
         lambda a: latency.run(soak_s=a.soak_s),
     ),
     "cold_start": (

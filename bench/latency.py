@@ -6,7 +6,10 @@ n = 1,000 samples, loads it, then publishes scene updates at 30 Hz, as a camera 
 target back and forth (15 cm, 90°), and times each one until the converged trajectory answering
 it arrives (an update superseded by the next before the engine took it is not answered: latest
 wins). A second phase goes on at 30 Hz for a while and samples the engine's resident memory, to
-show that updates do not queue and memory stays flat.
+show that updates do not queue and memory stays flat. A third sends updates at 100 Hz, faster
+than the engine publishes (at most 30 trajectories a second): latest wins, so most updates are
+superseded, and what matters is how fresh the answers stay. Each update's freshness is the time
+until a converged trajectory answering it or a newer update arrives.
 """
 
 from __future__ import annotations
@@ -104,8 +107,39 @@ def _scenes(n: int) -> tuple[Any, list[SceneUpdate]]:
     return demo, out
 
 
-def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[str, Any]]:
-    """Latency percentiles over ``updates`` updates, then a 30 Hz soak of ``soak_s`` seconds."""
+def _freshness(sent_at: dict[int, float], arrived: dict[int, float]) -> list[float]:
+    """For each sent sequence number, seconds until the answer to it or to a newer one arrived
+    (latest wins); updates that nothing answered after are left out."""
+    first_after = float("inf")  # the earliest arrival among the sequence numbers ≥ k
+    out = []
+    for k in sorted(sent_at, reverse=True):
+        first_after = min(first_after, arrived.get(k, float("inf")))
+        if first_after < float("inf"):
+            out.append(first_after - sent_at[k])
+    return out
+
+
+def _paced(
+    pub: zenoh.Publisher, scenes: list[SceneUpdate], seq: int, hz: float, count: int
+) -> dict[int, float]:
+    """Publish ``count`` updates at ``hz``, alternating ``scenes``, numbered from ``seq``; the
+    perf_counter time each was sent."""
+    sent_at: dict[int, float] = {}
+    t_start = time.perf_counter()
+    for i in range(count):
+        base = scenes[i % 2]
+        time.sleep(max(0.0, t_start + i / hz - time.perf_counter()))
+        msg = SceneUpdate(base.references, time.time(), seq + i, base.robot_start)
+        sent_at[seq + i] = time.perf_counter()
+        pub.put(encode(msg))
+    return sent_at
+
+
+def run(
+    n: int = 1_000, updates: int = 200, soak_s: float = 60.0, fast_s: float = 5.0
+) -> list[dict[str, Any]]:
+    """Latency percentiles over ``updates`` updates at 30 Hz, a 30 Hz soak of ``soak_s``
+    seconds, then ``fast_s`` seconds of updates at 100 Hz."""
     demo, scenes = _scenes(n)
     with tempfile.TemporaryDirectory() as tmp, _stack(Path(tmp)) as (endpoint, procs):
         config = load_config("client", connect=(endpoint,))
@@ -121,16 +155,8 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
             while not has_subscribers(pub) and time.monotonic() < deadline:
                 time.sleep(0.01)
             # Updates at 30 Hz, as a camera sends them; each answer is matched by its sequence.
-            sent_at: dict[int, float] = {}
-            seq = 1
-            t_start = time.perf_counter()
-            for i in range(updates + 5):
-                base = scenes[i % 2]
-                time.sleep(max(0.0, t_start + i / 30.0 - time.perf_counter()))
-                msg = SceneUpdate(base.references, time.time(), seq, base.robot_start)
-                sent_at[seq] = time.perf_counter()
-                pub.put(encode(msg))
-                seq += 1
+            sent_at = _paced(pub, scenes, 1, 30.0, updates + 5)
+            seq = 1 + len(sent_at)
             answers.wait(seq - 1, 10.0)
             latencies = [
                 answers.arrived[k] - sent_at[k]
@@ -152,6 +178,14 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
                     rss.append(engine.memory_info().rss / 2**20)
                 time.sleep(max(0.0, t_start + sent / 30.0 - time.monotonic()))
             last = answers.wait(seq - 1, 10.0)
+            # Faster than the engine publishes: latest wins; how fresh do the answers stay?
+            fast_at = _paced(pub, scenes, seq, 100.0, int(fast_s * 100.0))
+            seq += len(fast_at)
+            fast_last = answers.wait(seq - 1, 10.0)
+            with answers.cond:
+                arrived = dict(answers.arrived)
+            fresh = np.array(_freshness(fast_at, arrived)) * 1e3
+            fast_answers = sum(1 for k in fast_at if k in arrived)
             sub.undeclare()  # type: ignore[no-untyped-call]
             pub.undeclare()  # type: ignore[no-untyped-call]
     lat = np.array(latencies) * 1e3
@@ -168,5 +202,12 @@ def run(n: int = 1_000, updates: int = 200, soak_s: float = 60.0) -> list[dict[s
             "soak_last_answered": last is not None,
             "rss_first_mib": rss[0] if rss else float("nan"),
             "rss_last_mib": rss[-1] if rss else float("nan"),
+            "updates_100hz": len(fast_at),
+            "answered_100hz": fast_answers,
+            "answers_per_s_100hz": fast_answers / fast_s,
+            "fresh_p50_ms_100hz": float(np.percentile(fresh, 50)),
+            "fresh_p99_ms_100hz": float(np.percentile(fresh, 99)),
+            "fresh_max_ms_100hz": float(fresh.max()),
+            "last_answered_100hz": fast_last is not None,
         }
     ]

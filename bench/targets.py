@@ -80,6 +80,17 @@ def _latency(key: str, limit: float) -> Callable[[Rows], tuple[str, bool]]:
     return lambda rows: _at_most(rows[0][key], limit, "ms")
 
 
+def _sustained(rows: Rows) -> tuple[str, bool]:
+    row = rows[0]
+    limit = 1e3 / 30.0 + 5.0
+    figure, met = _at_most(row["fresh_p99_ms_100hz"], limit, "ms")
+    return (
+        f"freshness p99 {figure} (p50 {row['fresh_p50_ms_100hz']:.3g} ms; "
+        f"{row['answers_per_s_100hz']:.3g} answers/s to {row['updates_100hz']} updates)",
+        met and bool(row["last_answered_100hz"]),
+    )
+
+
 def _not_measured(why: str) -> Callable[[Rows], tuple[str, None]]:
     return lambda rows: (f"— ({why})", None)
 
@@ -137,8 +148,9 @@ TARGETS: tuple[Target, ...] = (
     Target("latency", "… p99 ≤ 5 ms", _latency("p99_ms", 5.0)),
     Target(
         "latency",
-        "sustained at 100 Hz with latest-wins",
-        _not_measured("the bench paces 30 Hz only"),
+        "… sustained at 100 Hz with latest-wins: the newest scene answered within one "
+        "publication period (1/30 s) + 5 ms, p99",
+        _sustained,
     ),
     Target("perception", "whole per-frame pipeline ≤ 2 × detectMarkers alone", _pipeline),
     Target("perception", "keeps up with a 60 fps source", _fps),
