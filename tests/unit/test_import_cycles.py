@@ -13,6 +13,7 @@ runs the package first by design).
 from __future__ import annotations
 
 import ast
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -33,11 +34,30 @@ def project_modules(root: Path = ROOT) -> dict[str, Path]:
     return modules
 
 
+#: What holds statements besides statements themselves: a try's handlers, a match's cases.
+_BLOCKS = (ast.stmt, ast.excepthandler, ast.match_case)
+
+
+def _statements(tree: ast.Module) -> Iterator[ast.stmt]:
+    """Every statement in ``tree``, at any depth: in a function, a class, an ``if``, a loop, a
+    ``with``, a ``try``'s body and handlers, a ``match``'s cases. An import is a statement, so
+    no expression can hold one and expressions are not entered (most of a tree's nodes: walking
+    them cost ~1 s over the project)."""
+    todo: list[ast.AST] = [tree]
+    while todo:
+        node = todo.pop()
+        for _, value in ast.iter_fields(node):
+            if isinstance(value, list):
+                blocks = [item for item in value if isinstance(item, _BLOCKS)]
+                todo.extend(blocks)
+                yield from (item for item in blocks if isinstance(item, ast.stmt))
+
+
 def _imports(tree: ast.Module, package: str, modules: dict[str, Path]) -> set[str]:
     """The project modules an import statement anywhere in ``tree`` names, relative ones resolved
     against ``package`` (the importer's package)."""
     found: set[str] = set()
-    for node in ast.walk(tree):
+    for node in _statements(tree):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -173,8 +193,17 @@ def _write(root: Path, files: dict[str, str]) -> None:
                               "    from .x import Thing\n"},
             ["services.x", "services.y", "services.x"],
         ),
+        # imports deep in blocks: a handler in a with in a method, and a match case
+        (
+            {"shared/__init__.py": "",
+             "shared/a.py": "class A:\n    def f(self):\n        with open('f'):\n"
+                            "            try:\n                pass\n"
+                            "            except ImportError:\n                from . import b\n",
+             "shared/b.py": "match 1:\n    case 1:\n        import shared.a\n"},
+            ["shared.a", "shared.b", "shared.a"],
+        ),
     ],
-    ids=["pair", "loop-of-three", "type-checking"],
+    ids=["pair", "loop-of-three", "type-checking", "nested-blocks"],
 )  # fmt: skip
 def test_the_finder_finds_circles(files: dict[str, str], circle: list[str], tmp_path: Path) -> None:
     _write(tmp_path, files)
