@@ -1,5 +1,7 @@
 """Perception's core reports a reference lost after ``lost_after_s`` unseen, in its poses and in
-a scene update, and found again only with its new pose; frames from the real simulated camera."""
+a scene update, and found again only with its new pose; frames from the real simulated camera
+(noise-free: what is lost and when does not depend on the image noise, which cost half of each
+frame, ~20 ms at 1280 x 720)."""
 
 from __future__ import annotations
 
@@ -29,11 +31,11 @@ OUT_OF_VIEW = np.array([1.5, 0.0, 0.045, 0.0, 0.0, 0.0, 1.0])  # [m] the brief's
 
 
 class Camera:
-    """The simulated world and its camera feeding one core, with stamps 1/15 s apart."""
+    """The simulated world and its noise-free camera feeding one core, stamps 1/15 s apart."""
 
     def __init__(self, lost_after_s: float = 1.0) -> None:
         self.world = SimWorld(CONFIG.references, START)
-        self.camera = SimWorldCamera(self.world, CONFIG.camera, CONFIG.pose_base_camera, 1.0)
+        self.camera = SimWorldCamera(self.world, CONFIG.camera, CONFIG.pose_base_camera, noise=0.0)
         self.camera.open()
         self.core = PerceptionCore(PerceptionPipeline(CONFIG), lost_after_s=lost_after_s)
         self.t = 1000.0
