@@ -14,7 +14,7 @@ ARM = load_arm()
 
 
 def test_stop_during_planning_wins_and_state_keeps_answering() -> None:
-    t, q = smooth_joints(3000, 30.0)  # long enough that IK takes a while
+    t, q = smooth_joints(1000, 10.0)  # IK takes a while (~0.5 s): the stop lands within ms
     trajectory = ToolTrajectory(t, ARM.fk_many(q))
     driver = SimDriver(DriverConfig(arm=ARM, q_initial=q[0], watchdog_timeout=None))
     driver.connect()
