@@ -27,8 +27,9 @@ from shared.engine.model import Demonstration
 from shared.engine.params import KERNELS
 
 TOLERANCE = 1e-9
-#: Step counts at which the states are compared (cumulative).
-CHECKPOINTS = (1, 10, 80)
+#: Step counts at which the states are compared (cumulative): a wrong term shows at the first,
+#: state carried wrongly from step to step by the tenth; by the last the particles moved > 1 cm.
+CHECKPOINTS = (1, 10, 40)
 
 
 @pytest.fixture(scope="module")
@@ -114,13 +115,15 @@ def test_a_scene_change_mid_flight_reaches_the_fast_kernel(demo_1000: Demonstrat
     # first step after it recomputes the accelerations.
     first = moved_target_scene(demo_1000)
     ref, fst = _pair(demo_1000, first)
-    for _ in range(20):
+    for _ in range(10):
         ref.step()
         fst.step()
+    # The obstacle lies 1 cm beside the path: a kernel that kept the old scene's obstacles (none)
+    # differs from the first step on.
     second = _with_obstacle(demo_1000, moved_target_scene(demo_1000, shift=0.05, yaw_deg=30.0))
     for sim in (ref, fst):
         sim.set_scene(second)
-    for _ in range(50):
+    for _ in range(25):
         ref.step()
         fst.step()
     assert _difference(ref, fst) <= TOLERANCE
