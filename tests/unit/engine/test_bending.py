@@ -18,7 +18,7 @@ from shared.engine.model import Demonstration
 from shared.engine.pose import pose_compose, quat_angle, quat_exp, quat_mul
 from shared.engine.stiffness import bending_band
 
-#: Bending on, at a gain whose RK4 reference converges in a few thousand steps at n = 60.
+#: Bending on, at a gain whose RK4 reference converges in a few thousand steps at n = 40-60.
 BENT = EngineParams(k_bend=1e3, psi_from="closest", psi_power=2.0, k_ref=10.0)
 
 
@@ -86,7 +86,7 @@ def test_a_rigidly_moved_scene_moves_the_bent_trajectory_rigidly() -> None:
 
 @pytest.mark.parametrize("kind", ["moved+start", "moved+obstacle"])
 def test_solve_finds_the_rk4_rest_state_with_bending(kind: str) -> None:
-    demo = _demo(60)
+    demo = _demo(40)  # the RK4 reference's ~3,500 steps are the cost
     scene = _scenes(demo)[kind]
     sim = ParticleSimulation(demo, BENT.with_(tol=1e-8, eps=1e-16, max_steps=200_000))
     sim.set_scene(scene)
