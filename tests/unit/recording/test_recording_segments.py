@@ -28,7 +28,8 @@ from shared.recording.segments import (
 KIB = 1024
 SEGMENT = 64 * KIB
 CAP = 4 * SEGMENT
-ROW_POINTS = 200  # one row of Points3D: ~2.4 KiB, so a segment holds ~25 rows
+#: One row of Points3D: ~2.4 KiB, so a segment holds its static start (~50 KiB) and ~9 rows.
+ROW_POINTS = 200
 
 
 def _flood(rec_root: Path, run: str, rows_n: int, policy: SegmentPolicy) -> None:
@@ -48,11 +49,11 @@ def _flood(rec_root: Path, run: str, rows_n: int, policy: SegmentPolicy) -> None
 def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> None:
     run = new_run_id()
     policy = SegmentPolicy(segment_bytes=SEGMENT, max_bytes=CAP, check_period_s=0.0)
-    _flood(tmp_path, run, 400, policy)  # ~1 MB written: 4x the cap
+    _flood(tmp_path, run, 200, policy)  # ~1.5 MB in ~22 segments: ~6x the cap
     folder = tmp_path / run
     kept = segments(folder, "engine")
     assert len(kept) == policy.max_segments == 4
-    assert kept[0][0] >= 8  # ~16 segments were written, the oldest deleted
+    assert kept[0][0] >= 8  # ~22 segments were written, the oldest deleted
     assert not (folder / "engine.rrd").exists()
     # The cap, plus what one check period lets a segment overshoot (a row, with period 0).
     assert total_bytes(folder, "engine") <= CAP + 4 * 8 * KIB
@@ -65,7 +66,7 @@ def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> N
     # The newest data is what is kept (the newest segment may hold only its static start, when
     # the last row filled the one before).
     its = [rows(s, paths.ENGINE_PARTICLES, "Points3D:positions").iterations for _, s in kept]
-    assert max(i for batch in its for i in batch if i is not None) == 399
+    assert max(i for batch in its for i in batch if i is not None) == 199
 
 
 def test_below_a_segment_nothing_changes(tmp_path: Path) -> None:
