@@ -79,9 +79,9 @@ def test_solve_mode_records_the_relaxation_and_ends_each_scene_on_the_solve(
     tmp_path: Path,
 ) -> None:
     run_id = new_run_id()
-    core, rec = _start("solve", tmp_path, run_id)
+    core, rec = _start("solve", tmp_path, run_id, n=60)  # a row per RK4 step of the relaxation
     finals, starts = [], []
-    for scene in _example()[1]:
+    for scene in _example(60)[1]:
         sim = core.simulation
         assert sim is not None
         starts.append(sim.state.p.copy())  # where the relaxation of this scene begins
