@@ -39,7 +39,9 @@ class FilterConfig:
     time_constant_s: float = 0.05
     jump_m: float = 0.03
     jump_rad: float = float(np.radians(25.0))
-    confirm_frames: int = 3
+    # 2: a moved object is followed one frame after the frame it moved in (3 cost a frame more,
+    # ~67 ms at 15 fps); one wrong frame still never moves a reference.
+    confirm_frames: int = 2
 
     def __post_init__(self) -> None:
         if self.time_constant_s < 0.0 or self.jump_m <= 0.0 or self.jump_rad <= 0.0:

@@ -105,6 +105,29 @@ def test_pipeline_reports_not_seen_and_rejects_a_one_frame_jump() -> None:
     assert [r.stamp for r in results] == pytest.approx([i / 30 for i in range(6)])
 
 
+def _moved_at_frame_3(stamp: float) -> Sequence[Plane]:
+    """Object 1 at START, then 10 cm away from frame 3 on (placed there and left)."""
+    return markers({1: _moved(0.10) if round(stamp * 30.0) >= 3 else START})
+
+
+def test_a_moved_object_is_followed_at_the_second_frame_that_shows_it() -> None:
+    # The default filter confirms a jump with one more agreeing frame: the engine hears of a
+    # moved object one frame period after the frame it moved in (docs/perception.md, "Filter"),
+    # while a single wrong frame (the test above) still moves nothing.
+    camera_pose = overhead_camera(0.6, tilt_deg=15.0)
+    source = SyntheticCamera(CAMERA, camera_pose, _moved_at_frame_3, frames=6, noise=2.0)
+    pipeline = PerceptionPipeline(PipelineConfig(CAMERA, reference_map([1]), camera_pose))
+
+    with source:
+        results = [pipeline.process(frame).references[0] for frame in source]
+
+    assert [e.status for e in results] == ["seen"] * 3 + ["unconfirmed", "seen", "seen"]
+    followed = results[4].pose
+    assert followed is not None
+    assert np.linalg.norm(followed[:3] - _moved(0.10)[:3]) < 0.003
+    assert results[4].stamp == pytest.approx(4 / 30)
+
+
 def test_invalid_filter_settings_are_refused() -> None:
     with pytest.raises(ValueError, match="confirm_frames"):
         FilterConfig(confirm_frames=0)
