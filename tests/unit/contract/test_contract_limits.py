@@ -127,7 +127,7 @@ def test_decoding_leaves_the_garbage_collector_as_it_found_it(collector_on: bool
 
 
 def test_a_demonstration_with_samples_may_hold_many_containers() -> None:
-    n = 20_000  # one extras record per sample: 20,000 maps, past the small budget
+    n = 2 * limits.MAX_CONTAINERS  # one extras record per sample: twice the small budget in maps
     times = np.linspace(0.0, 1.0, n)
     msg = DemonstrationMsg("big", times, np.tile(UNIT, (n, 1)), extras=({"k": 1},) * n)
     assert decode(encode(msg), DemonstrationMsg).extras[-1] == {"k": 1}
