@@ -6,6 +6,8 @@ and, with image noise, sometimes reprojects *better* than the true one. The prio
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pytest
 from perception_fixtures import CAMERA, markers, overhead_camera, reference_map, table_pose
@@ -23,12 +25,16 @@ SIZE = 0.02  # [m]
 SEEDS = range(12)
 
 
+@cache
 def _case(seed: int) -> tuple[np.ndarray, Array, Array]:
-    """(image, pose_base_camera, true marker pose in the base frame) of one noisy view."""
+    """(image, pose_base_camera, true marker pose in the base frame) of one noisy view; rendered
+    once per seed (~65 ms) for the three tests that look at it, read-only."""
     rng = np.random.default_rng(seed)
     truth = table_pose(0.45, 0.0, rng.uniform(0.0, 2.0 * np.pi))
     camera_pose = overhead_camera(1.0, tilt_deg=40.0)
     image = render(CAMERA, camera_pose, markers({5: truth}, SIZE), blur_px=0.8, noise=4.0, rng=rng)
+    for array in (image, camera_pose, truth):
+        array.flags.writeable = False
     return image, camera_pose, truth
 
 
