@@ -90,8 +90,9 @@ def test_not_converged_warns_and_still_writes(
 
 def test_options_reach_the_engine(files: Path, capsys: pytest.CaptureFixture[str]) -> None:
     argv = ["adapt", "demo.json", "--scene", "scene.json", "--law", "paper", "--dmax", "0.2"]
-    assert main([*argv, "--eps", "1e-9", "--max-steps", "5000"]) == 0
-    assert loads_result(capsys.readouterr().out).stats.iterations <= 5000
+    # Unbounded, this case converges after ~13,000 steps: the bound must have reached the engine.
+    assert main([*argv, "--eps", "1e-9", "--max-steps", "500"]) == 0
+    assert loads_result(capsys.readouterr().out).stats.iterations <= 500
 
 
 def test_csv_demonstration_with_references(files: Path, capsys: pytest.CaptureFixture[str]) -> None:
