@@ -62,7 +62,10 @@ def _stack(tmp: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]
     try:
         start("hub", "--listen", endpoint)
         start("demostore", "--db", str(tmp / "demos.sqlite"), "--connect", endpoint)
-        start("engine", "--connect", endpoint, "--mode", "solve")
+        # With its state file, as make up runs it (the engine writes the newest scene to it).
+        start(
+            "engine", "--connect", endpoint, "--mode", "solve", "--state", str(tmp / "engine.state")
+        )
         yield endpoint, procs
     finally:
         for proc in reversed(procs.values()):

@@ -71,6 +71,9 @@ class SceneWorker:
         self._throttle = throttle
         self._stop = threading.Event()
         self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
+        # The scene taken this turn, for the state file once its answer is out: a write costs
+        # ~1–2 ms, which must not delay the solve and the publication.
+        self._taken: tuple[SceneUpdate | None, SceneUpdate | None] | None = None
         self._thread = threading.Thread(target=self._work, name="engine-worker")
 
     def start(self, robot_sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]]) -> None:
@@ -103,7 +106,6 @@ class SceneWorker:
             try:
                 self._take_robot_state()  # first: a scene taken below starts from the newest pose
                 self._take_scene()
-                self.memory.flush()  # the newest applied scene, at most WRITE_PERIOD_S late
                 with self.lock:
                     if self.core.needs_work:
                         self._advance()
@@ -126,6 +128,7 @@ class SceneWorker:
             elif now - last_status >= self.config.heartbeat_s:
                 self._publish(status_only=True)
                 last_status = now
+            self._remember_taken()
             if not busy and self.recording.relaxing:
                 with self.lock:  # idle: record the relaxation of the solved scene, a chunk a time
                     sim = self.core.simulation
@@ -152,10 +155,22 @@ class SceneWorker:
             if scene is not None:
                 self.recording.scene_applied(scene, self.core.simulation)
         self._log_scene(outcome)
-        if scene is not None:
-            self.memory.applied(scene)
-        else:
-            self.memory.refused(refused)
+        self._taken = (scene, refused)
+
+    def _remember_taken(self) -> None:
+        """Hand the scene taken this turn (applied, or the newest refused) to the state file,
+        which writes the newest applied scene at most WRITE_PERIOD_S late."""
+        taken, self._taken = self._taken, None
+        try:
+            if taken is None:
+                self.memory.flush()
+            elif taken[0] is not None:
+                self.memory.applied(taken[0])
+            else:
+                self.memory.refused(taken[1])
+        except Exception as exc:  # a bug: the answers go on; the next turn writes again
+            self._throttle.warn("state", one_line(f"engine state not written: {exc}"))
+            log.debug("engine state not written", exc_info=True)
 
     def _take_robot_state(self) -> None:
         """Hand the newest robot measurement to the core; log when it moves the start."""
