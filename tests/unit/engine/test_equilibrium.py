@@ -56,8 +56,10 @@ def _solved(n: int, kind: str) -> tuple[ParticleSimulation, SolveReport]:
     return sim, solve_equilibrium(sim)
 
 
+# The larger case at n = 250: its RK4 reference takes ~0.5 s (~1.2 s at n = 400); the band is
+# the same at every n, the solve's iterations do not grow with it.
 @pytest.mark.parametrize(
-    ("n", "kind"), [(100, "moved"), (100, "moved+start"), (100, "moved+obstacle"), (400, "moved")]
+    ("n", "kind"), [(100, "moved"), (100, "moved+start"), (100, "moved+obstacle"), (250, "moved")]
 )
 def test_solve_finds_the_rk4_rest_state(n: int, kind: str) -> None:
     sim, report = _solved(n, kind)
