@@ -109,8 +109,9 @@ def test_a_clear_winner_is_taken_whatever_the_prior() -> None:
 def test_pipeline_uses_the_previous_pose_in_later_frames() -> None:
     truth = table_pose(0.45, 0.0, 1.0)
     camera_pose = overhead_camera(1.0, tilt_deg=40.0)
+    # Five frames (~80 ms each): with this seed frames 1-3 after the first are ambiguous.
     source = SyntheticCamera(
-        CAMERA, camera_pose, markers({5: truth}, SIZE), frames=10, noise=4.0, blur_px=0.8, seed=2
+        CAMERA, camera_pose, markers({5: truth}, SIZE), frames=5, noise=4.0, blur_px=0.8, seed=2
     )
     pipeline = PerceptionPipeline(PipelineConfig(CAMERA, reference_map([5], SIZE), camera_pose))
 
