@@ -41,30 +41,37 @@ def bench_scene(markers: int = 5, size: float = 0.05) -> tuple[list[Plane], Refe
     return planes, ReferenceMap(specs)
 
 
-def _median_s(call: Callable[[T], object], items: Sequence[T], repeats: int) -> float:
-    """Median wall time [s] of one ``call`` over ``repeats`` passes over ``items``."""
-    times = []
+def _interleaved_medians_s(
+    calls: Sequence[Callable[[T], object]], items: Sequence[T], repeats: int
+) -> list[float]:
+    """Median wall time [s] of each of ``calls`` over ``repeats`` passes over ``items``, the
+    calls taking turns on each item, so that a busy moment of the machine costs them alike."""
+    times: list[list[float]] = [[] for _ in calls]
     for k in range(repeats * len(items)):
-        start = time.perf_counter()
-        call(items[k % len(items)])
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+        item = items[k % len(items)]
+        for call, spent in zip(calls, times, strict=True):
+            start = time.perf_counter()
+            call(item)
+            spent.append(time.perf_counter() - start)
+    return [float(np.median(t)) for t in times]
 
 
-def _detect_markers_median_s(frames: list[Frame], repeats: int) -> float:
-    """Median wall time [s] of OpenCV's ``detectMarkers`` alone (default parameters, the
-    pipeline's dictionary) on the greyscale of each frame: the yardstick of the pipeline's cost."""
+def _detect_markers(frames: list[Frame]) -> Callable[[Frame], object]:
+    """OpenCV's ``detectMarkers`` alone (default parameters, the pipeline's dictionary) on a
+    frame's greyscale: the yardstick of the pipeline's cost."""
     detector = cv2.aruco.ArucoDetector(
         aruco_dictionary(DetectorConfig().dictionary), cv2.aruco.DetectorParameters()
     )
-    grays = [
-        f.image if f.image.ndim == 2 else cv2.cvtColor(f.image, cv2.COLOR_BGR2GRAY) for f in frames
-    ]
-    return _median_s(detector.detectMarkers, grays, repeats)
+    grays = {
+        id(f): f.image if f.image.ndim == 2 else cv2.cvtColor(f.image, cv2.COLOR_BGR2GRAY)
+        for f in frames
+    }
+    return lambda frame: detector.detectMarkers(grays[id(frame)])
 
 
 def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
-    """Time the pipeline; returns ``{"name", "fps", "median_ms", "markers_found", …}``."""
+    """Time the pipeline against ``detectMarkers`` alone and the pipeline without the edge fit,
+    interleaved frame by frame; returns ``{"name", "fps", "median_ms", "markers_found", …}``."""
     camera = CameraModel.pinhole(1280, 720, 900.0)
     planes, references = bench_scene()
     pose_base_camera = look_at([0.0, 0.0, 0.55], [0.4, 0.0, 0.0], up=(1.0, 0.0, 0.0))
@@ -73,11 +80,11 @@ def run(frames: int = 4, repeats: int = 25) -> dict[str, Any]:
         rendered: list[Frame] = list(source)
     pipeline = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera))
     seen = sum(r.seen for r in pipeline.process(rendered[0]).references)
-    median = _median_s(pipeline.process, rendered, repeats)
-    detect_alone = _detect_markers_median_s(rendered, repeats)
     no_fit = DetectorConfig(edge_fit=False)
     plain = PerceptionPipeline(PipelineConfig(camera, references, pose_base_camera, no_fit))
-    median_plain = _median_s(plain.process, rendered, repeats)
+    median, detect_alone, median_plain = _interleaved_medians_s(
+        (pipeline.process, _detect_markers(rendered), plain.process), rendered, repeats
+    )
     return {
         "name": "perception",
         "frame": "1280x720, 5 markers of 5 cm at ~0.6 m",
