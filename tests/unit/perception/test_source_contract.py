@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import cv2
@@ -49,12 +50,17 @@ class Case:
     shows_truth: bool = True
 
 
-def _images() -> list[np.ndarray]:
+@cache
+def _images() -> tuple[np.ndarray, ...]:
+    """The frames the file kinds are written from: rendered once (~50 ms each), read-only."""
     rng = np.random.default_rng(3)
     scene = markers({1: TRUTH})
-    return [
+    images = tuple(
         render(CAMERA, CAMERA_POSE, scene, blur_px=0.6, noise=2.0, rng=rng) for _ in range(FRAMES)
-    ]
+    )
+    for image in images:
+        image.flags.writeable = False
+    return images
 
 
 def _registered(kind: str, location: str, shows_truth: bool = True) -> Case:
