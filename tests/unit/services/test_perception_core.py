@@ -73,7 +73,7 @@ def test_a_scene_is_published_on_change_only_and_on_request() -> None:
     moved = START["cup"].copy()
     moved[:2] += (0.05, 0.04)
     rig.move("cup", moved)
-    after = scenes(rig.step(6))  # a jump waits for 3 agreeing frames, then is published once
+    after = scenes(rig.step(6))  # a jump waits for a second agreeing frame, then goes out once
     assert len(after) == 1 and after[0].seq == 3
     cup = next(r.pose for r in after[0].references if r.id == "cup")
     assert np.linalg.norm(cup[:3] - moved[:3]) < 1e-3
