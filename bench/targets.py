@@ -157,7 +157,9 @@ TARGETS: tuple[Target, ...] = (
     Target(
         "perception",
         "moved object → converged trajectory ≤ 2 frames",
-        _not_measured("docs/perception.md: ~170–180 ms"),
+        _not_measured(
+            "not in the bench; docs/perception.md, Measured: ~100 ms at 15 Hz, 1.5 frame periods"
+        ),
     ),
     Target("scale", "60,000 samples (10 min at 100 Hz) well under a second (≤ 0.5 s)", _long),
     Target("scale", "20 references + 20 obstacles ≤ 2 × the 3-reference cost", _crowded),
