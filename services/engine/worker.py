@@ -71,9 +71,10 @@ class SceneWorker:
         self._throttle = throttle
         self._stop = threading.Event()
         self._logged: tuple[int, float] | None = None  # the scene whose convergence was logged
-        # The scene taken this turn, for the state file once its answer is out: a write costs
-        # ~1–2 ms, which must not delay the solve and the publication.
-        self._taken: tuple[SceneUpdate | None, SceneUpdate | None] | None = None
+        # The scene taken this turn (applied, newest refused) and the simulation it went to, for
+        # the state file once its answer is out: a write costs ~1–2 ms, which must not delay
+        # the solve and the publication.
+        self._taken: tuple[SceneUpdate | None, SceneUpdate | None, object] | None = None
         self._thread = threading.Thread(target=self._work, name="engine-worker")
 
     def start(self, robot_sub: zenoh.Subscriber[zenoh.Handler[zenoh.Sample]]) -> None:
@@ -120,14 +121,19 @@ class SceneWorker:
                 busy = self.core.needs_work
                 revision = self.core.revision
             now = time.monotonic()
-            if revision != published and limiter.wait_s(now) == 0.0:
-                self._publish()
-                limiter.mark(now)
-                published = revision
-                last_status = now
-            elif now - last_status >= self.config.heartbeat_s:
-                self._publish(status_only=True)
-                last_status = now
+            try:
+                if revision != published and limiter.wait_s(now) == 0.0:
+                    self._publish()
+                    limiter.mark(now)
+                    published = revision
+                    last_status = now
+                elif now - last_status >= self.config.heartbeat_s:
+                    self._publish(status_only=True)
+                    last_status = now
+            except Exception as exc:  # e.g. a closing session: say so; the next change retries
+                self._throttle.warn("publish", one_line(f"engine publication failed: {exc}"))
+                log.debug("engine publication failed", exc_info=True)
+                published, last_status = revision, now  # not a busy loop on the same failure
             self._remember_taken()
             if not busy and self.recording.relaxing:
                 with self.lock:  # idle: record the relaxation of the solved scene, a chunk a time
@@ -154,8 +160,8 @@ class SceneWorker:
             refused = self.core.refused  # its references stale, across a restart too
             if scene is not None:
                 self.recording.scene_applied(scene, self.core.simulation)
+            self._taken = (scene, refused, self.core.simulation)
         self._log_scene(outcome)
-        self._taken = (scene, refused)
 
     def _remember_taken(self) -> None:
         """Hand the scene taken this turn (applied, or the newest refused) to the state file,
@@ -164,10 +170,18 @@ class SceneWorker:
         try:
             if taken is None:
                 self.memory.flush()
-            elif taken[0] is not None:
-                self.memory.applied(taken[0])
-            else:
-                self.memory.refused(taken[1])
+                return
+            scene, refused, sim = taken
+            # Under the lock, and only if no other demonstration was loaded since the scene was
+            # taken: a load clears the file's scene (control.py), and an older scene written
+            # after that would be resumed with the new demonstration.
+            with self.lock:
+                if self.core.simulation is not sim:
+                    return
+                if scene is not None:
+                    self.memory.applied(scene)
+                else:
+                    self.memory.refused(refused)
         except Exception as exc:  # a bug: the answers go on; the next turn writes again
             self._throttle.warn("state", one_line(f"engine state not written: {exc}"))
             log.debug("engine state not written", exc_info=True)
