@@ -122,6 +122,12 @@ def _freshness(sent_at: dict[int, float], arrived: dict[int, float]) -> list[flo
     return out
 
 
+def _percentile(values: np.ndarray[Any, Any], q: float) -> float:
+    """The ``q``-th percentile of ``values``; NaN when nothing was answered (a failed target,
+    not a crashed bench)."""
+    return float(np.percentile(values, q)) if values.size else float("nan")
+
+
 def _paced(
     pub: zenoh.Publisher, scenes: list[SceneUpdate], seq: int, hz: float, count: int
 ) -> dict[int, float]:
@@ -197,10 +203,10 @@ def run(
             "n": demo.n,
             "updates_30hz": int(lat.size),
             "superseded": unanswered,
-            "p50_ms": float(np.percentile(lat, 50)),
-            "p99_ms": float(np.percentile(lat, 99)),
-            "max_ms": float(lat.max()),
-            "p50_in_engine_ms": float(np.percentile(np.array(engine_side) * 1e3, 50)),
+            "p50_ms": _percentile(lat, 50),
+            "p99_ms": _percentile(lat, 99),
+            "max_ms": _percentile(lat, 100),
+            "p50_in_engine_ms": _percentile(np.array(engine_side) * 1e3, 50),
             "soak_updates_30hz": sent,
             "soak_last_answered": last is not None,
             "rss_first_mib": rss[0] if rss else float("nan"),
@@ -208,9 +214,9 @@ def run(
             "updates_100hz": len(fast_at),
             "answered_100hz": fast_answers,
             "answers_per_s_100hz": fast_answers / fast_s,
-            "fresh_p50_ms_100hz": float(np.percentile(fresh, 50)),
-            "fresh_p99_ms_100hz": float(np.percentile(fresh, 99)),
-            "fresh_max_ms_100hz": float(fresh.max()),
+            "fresh_p50_ms_100hz": _percentile(fresh, 50),
+            "fresh_p99_ms_100hz": _percentile(fresh, 99),
+            "fresh_max_ms_100hz": _percentile(fresh, 100),
             "last_answered_100hz": fast_last is not None,
         }
     ]

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from bench.engine import growth_exponent
+from services.engine.config import EngineConfig
 
 Rows = list[dict[str, Any]]
 
@@ -82,7 +83,7 @@ def _latency(key: str, limit: float) -> Callable[[Rows], tuple[str, bool]]:
 
 def _sustained(rows: Rows) -> tuple[str, bool]:
     row = rows[0]
-    limit = 1e3 / 30.0 + 5.0
+    limit = 1e3 / EngineConfig().max_rate_hz + 5.0  # one publication period + 5 ms
     figure, met = _at_most(row["fresh_p99_ms_100hz"], limit, "ms")
     return (
         f"freshness p99 {figure} (p50 {row['fresh_p50_ms_100hz']:.3g} ms; "

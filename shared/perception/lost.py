@@ -4,9 +4,9 @@ A marker missed in a frame or two (motion blur, a hand passing over it) is not l
 resting on it is still good. One unseen for longer than ``lost_after_s`` is, because the object
 may have been moved, taken away or knocked over meanwhile, and a plan adapted to its last pose
 would grasp at nothing. "Seen" here means the filter *accepted* a measurement: a marker that
-reappears far from its last pose is ``unconfirmed`` for a few frames, and its pose meanwhile is
-still the old one; it stops being lost in the frame its new pose is accepted, so a scene never
-calls the old pose current.
+reappears far from its last pose is ``unconfirmed`` until the filter confirms it (the next
+frame, by default), and its pose meanwhile is still the old one; it stops being lost in the
+frame its new pose is accepted, so a scene never calls the old pose current.
 
 A reference never seen is lost ``lost_after_s`` after the first frame (``last_seen`` None): a
 camera that starts, or restarts, with an object out of view must not let the demonstrated pose

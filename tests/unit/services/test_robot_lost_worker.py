@@ -20,7 +20,7 @@ ARM = load_arm()
 
 def long_trajectory(cup: str) -> AdaptedTrajectory:
     t, q = smooth_joints(1000, 10.0)  # IK takes a while (~0.5 s): the stop lands within ms
-    refs = (ReferenceState("cup", cup, None, start=0.0, end=20.0),)
+    refs = (ReferenceState("cup", cup, None, start=0.0, end=10.0),)  # the whole trajectory
     return AdaptedTrajectory(
         "d", t, ARM.fk_many(q), 1, 0.0, 0.0, True, 1, 1.0, 1.0, references=refs
     )
