@@ -24,6 +24,7 @@ import zenoh
 from shared.contract.codec import DecodeError, decode
 from shared.contract.messages import AdaptedTrajectory, EngineStatus
 from shared.contract.topics import Topics
+from shared.perception import edge_kernel
 from shared.perception.sources import FrameSource
 from shared.service.callbacks import contained
 from shared.service.replies import declare_queryable
@@ -123,6 +124,10 @@ def run(
 ) -> None:
     """Serve perception over Zenoh until ``stop`` is set; ``source`` is already open. With a
     simulated world the process also declares the ``simworld`` token."""
+    # Before readiness, as the engine: the compiled edge fit loads from numba's disk cache
+    # (compiled there by ``make``), so that the first frame waits for nothing.
+    if core.pipeline.edge_fit and edge_kernel.available():
+        log.info("compiled edge fit ready")
 
     def build(session: zenoh.Session) -> PerceptionService:
         recording = PerceptionRecording.open(

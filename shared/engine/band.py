@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .fast import _jit
+from shared.jit import jit as _jit
 
 Array = NDArray[np.float64]
 

@@ -58,18 +58,20 @@ from __future__ import annotations
 
 import functools
 import logging
-from collections.abc import Callable
-from typing import Any, NamedTuple, TypeVar
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
+
+from shared.jit import NUMBA_IMPORT_ERROR as _NUMBA_IMPORT_ERROR
+from shared.jit import jit as _jit
+from shared.jit import numba
 
 from .links import SUCCESSOR, Links
 from .params import EngineParams
 from .potentials import Obstacles
 
 Array = NDArray[np.float64]
-_F = TypeVar("_F", bound=Callable[..., Any])
 
 logger = logging.getLogger(__name__)
 
@@ -77,33 +79,6 @@ logger = logging.getLogger(__name__)
 # at compile time, and an explicit literal shows what the compiled code uses).
 _SMALL_ANGLE = 1e-8
 _MIN_OBSTACLE_D2 = 1e-12
-
-try:
-    import numba
-
-    _NUMBA_IMPORT_ERROR: str | None = None
-except Exception as exc:  # pragma: no cover - numba is a pinned dependency
-    numba = None  # type: ignore[assignment]
-    _NUMBA_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
-
-
-def _jit(func: _F) -> _F:
-    """``numba.njit`` with the disk cache when a cache location is usable, without it otherwise.
-
-    ``error_model="numpy"``: a division by zero gives inf/nan as in numpy instead of raising,
-    which also spares the compiled code a zero test per division.
-    """
-    if numba is None:
-        return func
-    options: dict[str, Any] = {"fastmath": False, "error_model": "numpy", "nogil": True}
-    try:
-        return numba.njit(cache=True, **options)(func)  # type: ignore[no-any-return]
-    except RuntimeError as exc:
-        # numba raises at decoration when neither __pycache__ nor the user-wide cache directory
-        # can be written (read-only installs, no home directory).
-        logger.warning("numba cache unavailable (%s); compiling in memory (NUMBA_CACHE_DIR)", exc)
-        return numba.njit(cache=False, **options)(func)  # type: ignore[no-any-return]
-
 
 # -- bundles ----------------------------------------------------------------------------------
 # The kernels' arguments, named: the constant model apart from the scene and from the scratch

@@ -29,6 +29,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from shared.jit import jit as _jit
+
 from . import fast
 from .band import (
     block_cholesky_factor,
@@ -52,7 +54,6 @@ from .fast import (
     _add_obstacle_forces,
     _copy,
     _exp_scale,
-    _jit,
     _kernel_array,
     _log_scale,
 )

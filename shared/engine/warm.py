@@ -1,10 +1,11 @@
-"""``python -m shared.engine.warm``: compile the engine's kernels into numba's disk cache now.
+"""``python -m shared.engine.warm``: compile the engine's kernels, and perception's edge fit
+(:mod:`shared.perception.edge_kernel`), into numba's disk cache now.
 
 The first run on a machine compiles them (~12 s of CPU on the 2-core development machine); every
 later process loads them from the cache. ``make`` runs this before ``up``, ``unit`` and ``test``
-whenever a kernel module (fast.py, band.py, solve_fast.py) changed, so that ``make up`` compiles
-nothing while its services start. Where numba is unusable the engine keeps its numpy step, and
-this says so; it exits 0 either way.
+whenever a kernel module (fast.py, band.py, solve_fast.py, edge_kernel.py) changed, so that
+``make up`` compiles nothing while its services start. Where numba is unusable the engine keeps
+its numpy step (perception its numpy edge fit), and this says so; it exits 0 either way.
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ import logging
 import time
 from pathlib import Path
 from types import ModuleType
+
+from shared.perception import edge_kernel
 
 from .params import EngineParams
 from .simulation import prepare_kernels
@@ -64,6 +67,11 @@ def main() -> int:
     seconds = time.perf_counter() - started
     what = "ready" if ready else "unavailable (the engine uses its numpy step)"
     print(f"engine kernels {what} in {seconds:.1f} s")
+    started = time.perf_counter()
+    ready = edge_kernel.available()
+    seconds = time.perf_counter() - started
+    what = "ready" if ready else "unavailable (perception uses its numpy edge fit)"
+    print(f"perception's edge fit {what} in {seconds:.1f} s")
     return 0
 
 

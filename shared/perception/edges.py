@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from . import edge_kernel
 from .camera import CameraModel
 from .frames import Array
 
@@ -109,7 +110,41 @@ def refine_corners(
     """Corners TL, TR, BR, BL (4, 2) [px] moved onto the intersections of the fitted edges.
 
     ``camera`` is only needed for its lens distortion (None: treat the image as distortion-free).
+    Runs the compiled edge fit (:mod:`.edge_kernel`) where numba works, the NumPy one otherwise.
     """
+    if edge_kernel.available():
+        return refine_corners_compiled(gray, corners, camera)
+    return refine_corners_numpy(gray, corners, camera)
+
+
+def refine_corners_compiled(
+    gray: NDArray[np.uint8], corners: Array, camera: CameraModel | None = None
+) -> Array:
+    """:func:`refine_corners` with the compiled kernels of :mod:`.edge_kernel`."""
+    corners = np.ascontiguousarray(corners, dtype=np.float64)
+    points = np.zeros((4, edge_kernel.MAX_SAMPLES, 2))
+    counts = np.zeros(4, dtype=np.intp)
+    edge_kernel.edge_points(np.ascontiguousarray(gray, dtype=np.uint8), corners, points, counts)
+    start = corners
+    distorted = camera is not None and bool(np.any(camera.distortion))
+    if distorted:
+        # The edges are straight only without the lens's distortion: fit them undistorted.
+        points = _undistort(points.reshape(-1, 2), camera).reshape(points.shape)
+        start = _undistort(corners, camera)
+    fitted = np.empty((4, 2))
+    edge_kernel.fit_corners(points, counts, start, fitted)
+    moved = np.any(fitted != start, axis=1)
+    if distorted and np.any(moved):
+        fitted[moved] = _distort(fitted[moved], camera)
+    keep = ~moved | (np.linalg.norm(fitted - corners, axis=1) > MAX_SHIFT_PX)
+    fitted[keep] = corners[keep]
+    return fitted
+
+
+def refine_corners_numpy(
+    gray: NDArray[np.uint8], corners: Array, camera: CameraModel | None = None
+) -> Array:
+    """:func:`refine_corners` in NumPy and OpenCV: the reference of the compiled edge fit."""
     # Work on the marker's neighbourhood only: converting a whole 720p frame per marker cost more
     # than the fit itself.
     margin = 8

@@ -20,8 +20,8 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from shared.engine import pose_one
 from shared.engine.model import Reference
-from shared.engine.pose import pose_compose, pose_inverse
 
 from .camera import CameraModel
 from .depth import refine_with_depth
@@ -140,10 +140,19 @@ class PerceptionPipeline:
         self.config = config
         detector = config.detector or DetectorConfig(dictionary=config.references.dictionary)
         self._detector = MarkerDetector(detector, config.camera)
-        self._pose_camera_base = pose_inverse(config.pose_base_camera)
+        self._pose_camera_base = pose_one.inverse(np.asarray(config.pose_base_camera, np.float64))
+        self._rotation_camera_base = rotation_of(self._pose_camera_base)
+        self._radii: dict[str, float] = {}  # a reference's radius: its first marker's
+        for spec in config.references.markers.values():
+            self._radii.setdefault(spec.reference_id, spec.radius)
         self._filters: dict[str, PoseFilter] = {}
         self._previous: dict[int, tuple[Array, float]] = {}  # marker → (pose_base_marker, stamp)
         self.reset()
+
+    @property
+    def edge_fit(self) -> bool:
+        """Whether the detector refines its corners with the edge fit."""
+        return self._detector.config.edge_fit
 
     def reset(self) -> None:
         """Forget every estimate (a new scene)."""
@@ -174,21 +183,21 @@ class PerceptionPipeline:
         prior = None
         # A prior from the future (a stream restarted) or from long ago is no prior.
         if previous is not None and 0.0 <= frame.stamp - previous[1] <= self.config.prior_max_age_s:
-            prior = pose_compose(self._pose_camera_base, previous[0])
+            prior = pose_one.compose(self._pose_camera_base, previous[0])
         normal = None
         if spec.normal is not None:
-            normal = rotation_of(self._pose_camera_base) @ np.asarray(spec.normal)
+            normal = self._rotation_camera_base @ np.asarray(spec.normal)
         chosen = choose(candidates, prior, normal, self.config.ambiguity_ratio)
         pose_camera_marker = chosen.pose_camera_marker
         if frame.depth is not None and self.config.use_depth:
             pose_camera_marker = refine_with_depth(
                 pose_camera_marker, frame.depth, detection.corners
             )
-        pose_base_marker = pose_compose(self.config.pose_base_camera, pose_camera_marker)
+        pose_base_marker = pose_one.compose(self.config.pose_base_camera, pose_camera_marker)
         return MarkerObservation(
             spec.marker_id,
             spec.reference_id,
-            pose_compose(pose_base_marker, spec.offset),
+            pose_one.compose(pose_base_marker, spec.offset),
             chosen.error_px,
             chosen.ratio,
             chosen.ambiguous,
@@ -227,15 +236,10 @@ class PerceptionPipeline:
             if outcome == "accepted":
                 spec = self.config.references.markers[observation.marker_id]
                 # Store the marker's own pose for the ambiguity prior of the next frames.
-                pose_base_marker = pose_compose(
-                    observation.pose_base_object, pose_inverse(spec.offset)
+                pose_base_marker = pose_one.compose(
+                    observation.pose_base_object, pose_one.inverse(spec.offset)
                 )
                 self._previous[observation.marker_id] = (pose_base_marker, frame.stamp)
-        radius = self._radius(ref)
+        radius = self._radii[ref]
         pose = None if pose_filter.pose is None else pose_filter.pose.copy()
         return ReferenceEstimate(ref, radius, status, pose, pose_filter.stamp, observation)
-
-    def _radius(self, ref: str) -> float:
-        return next(
-            s.radius for s in self.config.references.markers.values() if s.reference_id == ref
-        )

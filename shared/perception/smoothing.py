@@ -13,12 +13,13 @@ misread marker) therefore never moves a reference.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
-from shared.engine.pose import quat_angle, quat_conj, quat_exp, quat_log, quat_mul, quat_normalize
+from shared.engine import pose_one
 
 from .frames import Array
 
@@ -51,21 +52,22 @@ class FilterConfig:
 
 
 def _close(a: Array, b: Array, config: FilterConfig) -> bool:
-    return bool(
-        np.linalg.norm(a[:3] - b[:3]) <= config.jump_m
-        and float(quat_angle(a[3:], b[3:])) <= config.jump_rad
+    ax, ay, az = a[:3].tolist()
+    bx, by, bz = b[:3].tolist()
+    return (
+        math.sqrt((ax - bx) ** 2 + (ay - by) ** 2 + (az - bz) ** 2) <= config.jump_m
+        and pose_one.quat_angle(a[3:], b[3:]) <= config.jump_rad
     )
 
 
 def blend(old: Array, new: Array, alpha: float) -> Array:
     """``(1 − α)·old + α·new`` for positions, slerp for orientations (α ∈ [0, 1]).
 
-    Slerp as ``q_old ⊗ exp(α·log(q_old⁻¹ ⊗ q_new))`` on the shortest arc; written with the
-    engine's quaternion kernels because scipy's ``Slerp`` cost ~1 ms per call here.
+    Slerp as ``q_old ⊗ exp(α·log(q_old⁻¹ ⊗ q_new))`` on the shortest arc, with ``w ≥ 0``
+    (:func:`shared.engine.pose_one.slerp`: scipy's ``Slerp`` cost ~1 ms per call here, the
+    engine's array kernels ~25 µs).
     """
-    q_old = old[3:]
-    step = quat_exp(alpha * quat_log(quat_mul(quat_conj(q_old), new[3:])))
-    quat = canonical(quat_normalize(quat_mul(q_old, step)))
+    quat = pose_one.slerp(old[3:], new[3:], alpha)
     return np.concatenate(((1.0 - alpha) * old[:3] + alpha * new[:3], quat))
 
 

@@ -20,10 +20,10 @@ from typing import Literal
 import cv2
 import numpy as np
 
-from shared.engine.pose import quat_angle
+from shared.engine import pose_one
 
 from .camera import CameraModel
-from .frames import Array, pose_from_rvec, rotation_of
+from .frames import Array
 
 #: Default error ratio below which the two solutions count as equally plausible.
 AMBIGUITY_RATIO = 2.0
@@ -81,7 +81,7 @@ def solve_candidates(corners: Array, size: float, camera: CameraModel) -> list[P
     errs = np.asarray(errors, dtype=np.float64).reshape(-1)
     found = [
         PoseCandidate(
-            pose_from_rvec(np.asarray(r, np.float64), np.asarray(t, np.float64)), float(e)
+            pose_one.from_rotvec(np.asarray(r, np.float64), np.asarray(t, np.float64)), float(e)
         )
         for r, t, e in zip(rvecs, tvecs, errs, strict=True)
     ]
@@ -89,8 +89,7 @@ def solve_candidates(corners: Array, size: float, camera: CameraModel) -> list[P
 
 
 def _z_axis(candidate: PoseCandidate) -> Array:
-    axis: Array = rotation_of(candidate.pose_camera_marker)[:, 2]
-    return axis
+    return pose_one.z_axis(candidate.pose_camera_marker[3:7])
 
 
 def choose(
@@ -119,7 +118,7 @@ def choose(
     chosen_by: ChosenBy = "reprojection"
     if ambiguous and previous_camera_marker is not None:
         previous_q = np.asarray(previous_camera_marker[3:7], dtype=np.float64)
-        angles = [float(quat_angle(previous_q, c.pose_camera_marker[3:7])) for c in candidates]
+        angles = [pose_one.quat_angle(previous_q, c.pose_camera_marker[3:7]) for c in candidates]
         chosen, chosen_by = candidates[int(np.argmin(angles))], "previous"
     elif ambiguous:
         if normal_camera is None:
