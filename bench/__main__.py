@@ -21,6 +21,7 @@ from bench import (
     defaults,
     engine,
     latency,
+    perception_service,
     recording,
     scale,
     security,
@@ -75,6 +76,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "perception": (
         "ArUco detection and pose, 1280×720 frames with 5 markers",
         lambda a: [perception_bench.run()],
+    ),
+    "perception_service": (
+        "the perception service reading a 1280×720 video at 60 fps, 5 markers",
+        lambda a: [perception_service.run()],
     ),
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",

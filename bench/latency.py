@@ -14,15 +14,9 @@ until a converged trajectory answering it or a newer update arrives.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import signal
-import subprocess
-import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +24,7 @@ import numpy as np
 import psutil
 import zenoh
 
-from bench.ports import free_port
+from bench.stack import Cell, services
 from shared.contract.codec import decode, encode
 from shared.contract.convert import demonstration_to_msg
 from shared.contract.demostore_api import DemoRef
@@ -40,41 +34,15 @@ from shared.contract.topics import Topics
 from shared.engine.examples import moved_target_scene, pick_and_place
 
 TOPICS = Topics()
-REPO = Path(__file__).resolve().parent.parent
 
 
-@contextlib.contextmanager
-def _stack(tmp: Path) -> Iterator[tuple[str, dict[str, subprocess.Popen[bytes]]]]:
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    procs: dict[str, subprocess.Popen[bytes]] = {}
-    env = {**os.environ, "RUST_LOG": "error", "RERUN": "off"}
-
-    def start(name: str, *args: str) -> None:
-        log = (tmp / f"{name}.log").open("wb")
-        procs[name] = subprocess.Popen(
-            [sys.executable, "-m", f"services.{name}", *args],
-            cwd=REPO,
-            stdout=log,
-            stderr=subprocess.STDOUT,
-            env=env,
-        )
-
-    try:
-        start("hub", "--listen", endpoint)
-        start("demostore", "--db", str(tmp / "demos.sqlite"), "--connect", endpoint)
-        # With its state file, as make up runs it (the engine writes the newest scene to it).
-        start(
-            "engine", "--connect", endpoint, "--mode", "solve", "--state", str(tmp / "engine.state")
-        )
-        yield endpoint, procs
-    finally:
-        for proc in reversed(procs.values()):
-            proc.send_signal(signal.SIGINT)
-        for proc in procs.values():
-            try:
-                proc.wait(5.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+def _stack(cell: Cell) -> None:
+    """The hub, the store and the engine in its default ``solve`` mode, with its state file as
+    ``make up`` runs it (the engine writes the newest scene to it)."""
+    cell.start("hub", "--listen", cell.endpoint)
+    cell.start("demostore", "--db", str(cell.tmp / "demos.sqlite"), "--connect", cell.endpoint)
+    state = str(cell.tmp / "engine.state")
+    cell.start("engine", "--connect", cell.endpoint, "--mode", "solve", "--state", state)
 
 
 class _Answers:
@@ -150,8 +118,9 @@ def run(
     """Latency percentiles over ``updates`` updates at 30 Hz, a 30 Hz soak of ``soak_s``
     seconds, then ``fast_s`` seconds of updates at 100 Hz."""
     demo, scenes = _scenes(n)
-    with tempfile.TemporaryDirectory() as tmp, _stack(Path(tmp)) as (endpoint, procs):
-        config = load_config("client", connect=(endpoint,))
+    with tempfile.TemporaryDirectory() as tmp, services(Path(tmp)) as cell:
+        _stack(cell)
+        config = load_config("client", connect=(cell.endpoint,))
         with zenoh.open(config) as session:
             for name in ("demostore", "engine"):
                 wait_for_token(session, TOPICS.alive(name), 30.0)
@@ -176,7 +145,7 @@ def run(
             engine_side = [
                 answers.in_engine[k] for k in sorted(sent_at)[5:] if k in answers.in_engine
             ]
-            engine = psutil.Process(procs["engine"].pid)
+            engine = psutil.Process(cell.procs["engine"].pid)
             rss, sent, t_start = [], 0, time.monotonic()
             while time.monotonic() - t_start < soak_s:
                 base = scenes[sent % 2]

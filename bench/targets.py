@@ -102,9 +102,13 @@ def _pipeline(rows: Rows) -> tuple[str, bool]:
     return f"{figure} ({row['median_ms']:.3g} ms against {row['detect_markers_ms']:.3g} ms)", met
 
 
-def _fps(rows: Rows) -> tuple[str, bool]:
-    fps = rows[0]["fps"]
-    return f"{fps:.3g} fps", fps >= 60.0
+def _keeps_up(rows: Rows) -> tuple[str, bool]:
+    """The service's published poses per second from a 60 fps video: ≥ 95 % of the frames, with
+    every marker seen in ≥ 99 % of them."""
+    row = rows[0]
+    rate, seen = row["poses_per_s"], row["all_5_seen"]
+    figure = f"{rate:.3g} poses/s of {row['source_fps']:g} fps, all 5 markers in {100 * seen:.3g} %"
+    return figure, rate >= 0.95 * row["source_fps"] and seen >= 0.99
 
 
 def _long(rows: Rows) -> tuple[str, bool]:
@@ -154,7 +158,7 @@ TARGETS: tuple[Target, ...] = (
         _sustained,
     ),
     Target("perception", "whole per-frame pipeline ≤ 2 × detectMarkers alone", _pipeline),
-    Target("perception", "keeps up with a 60 fps source", _fps),
+    Target("perception_service", "the service keeps up with a 60 fps source", _keeps_up),
     Target(
         "perception",
         "moved object → converged trajectory ≤ 2 frames",

@@ -1,0 +1,68 @@
+"""The services a benchmark runs, as ``make up`` runs them: real processes on a free loopback port.
+
+``with services(tmp) as cell: cell.start("hub", "--listen", cell.endpoint)`` starts each service
+as ``python -m services.NAME`` from the project root, its output in ``tmp/NAME.log``, without
+Rerun recordings; leaving the block sends each one SIGINT (the last started first) and kills
+what has not ended 5 s later.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+from bench.ports import free_port
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+class Cell:
+    """Running service processes by name, and the hub endpoint they connect to."""
+
+    def __init__(self, tmp: Path) -> None:
+        self.tmp = tmp
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self.procs: dict[str, subprocess.Popen[bytes]] = {}
+        self._env = {**os.environ, "RUST_LOG": "error", "RERUN": "off"}
+
+    def start(self, name: str, *args: str) -> subprocess.Popen[bytes]:
+        """Start ``python -m services.NAME ARGS…``; its output goes to ``tmp/NAME.log``."""
+        with (self.tmp / f"{name}.log").open("wb") as log:
+            proc = subprocess.Popen(
+                [sys.executable, "-m", f"services.{name}", *args],
+                cwd=REPO,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                env=self._env,
+            )
+        self.procs[name] = proc
+        return proc
+
+    def log(self, name: str) -> str:
+        """What service ``name`` has written so far."""
+        return (self.tmp / f"{name}.log").read_text(encoding="utf-8", errors="replace")
+
+    def stop(self) -> None:
+        """SIGINT to every service, the last started first; kill those still running after 5 s."""
+        for proc in reversed(self.procs.values()):
+            proc.send_signal(signal.SIGINT)
+        for proc in self.procs.values():
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+
+
+@contextlib.contextmanager
+def services(tmp: Path) -> Iterator[Cell]:
+    """A :class:`Cell` whose processes are stopped when the block is left."""
+    cell = Cell(tmp)
+    try:
+        yield cell
+    finally:
+        cell.stop()
