@@ -92,10 +92,11 @@ replay: $(STAMP) ## Open a recorded run in the Rerun viewer (RUN=<run-id>; defau
 	@$(BIN)/python -m services.launcher.replay $(if $(RUN),--run $(RUN))
 
 # The headless viewer renders through Vulkan: on a machine without a GPU, Mesa's software driver.
-shots-deps: ## Install what make shots and make render need (root, Debian: mesa-vulkan-drivers; < 1 min)
-	@test "$$(id -u)" = 0 || { echo "shots-deps: run as root (apt-get install mesa-vulkan-drivers)"; exit 1; }
-	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers \
-		|| { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends mesa-vulkan-drivers; }
+SHOTS_PACKAGES := mesa-vulkan-drivers chromium
+shots-deps: ## Install what make shots and make render need (root, Debian: mesa-vulkan-drivers, chromium for the web viewer's check; < 1 min)
+	@test "$$(id -u)" = 0 || { echo "shots-deps: run as root (apt-get install $(SHOTS_PACKAGES))"; exit 1; }
+	DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $(SHOTS_PACKAGES) \
+		|| { apt-get update -q && DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends $(SHOTS_PACKAGES); }
 
 shots: $(STAMP) ## The views of a run as PNGs in recordings/<run-id>/shots/, no display needed (RUN=<run-id>; default: the newest)
 	@$(BIN)/python -m services.launcher.shots $(if $(RUN),--run $(RUN))
