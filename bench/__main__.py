@@ -110,6 +110,19 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _cpu_model() -> str:
+    """The CPU's model name (Linux: /proc/cpuinfo), with "AVX-512" when it has it: LAPACK's band
+    solve, the solver's yardstick, is ~2.4x faster with it, the compiled kernels are not."""
+    try:
+        info = Path("/proc/cpuinfo").read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return platform.processor()
+    names = [line.split(":", 1)[1].strip() for line in info.splitlines() if "model name" in line]
+    flags = next((line for line in info.splitlines() if line.startswith("flags")), "")
+    wide = ", AVX-512" if " avx512f" in flags else ""
+    return (names[0] if names else platform.processor()) + wide
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
     parser.add_argument("--budget-s", type=float, default=120.0, help="wall-clock cap per run [s]")
@@ -123,6 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         "python": platform.python_version(),
         "machine": platform.machine(),
         "processor": platform.processor(),
+        "cpu": _cpu_model(),
         "date": time.strftime("%Y-%m-%dT%H:%M:%S"),
         # Figures from a shared machine are only comparable as ratios within one run.
         "load_average": list(os.getloadavg()),

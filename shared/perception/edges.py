@@ -122,9 +122,13 @@ def refine_corners_compiled(
 ) -> Array:
     """:func:`refine_corners` with the compiled kernels of :mod:`.edge_kernel`."""
     corners = np.ascontiguousarray(corners, dtype=np.float64)
+    image = np.ascontiguousarray(gray, dtype=np.uint8)
+    if not image.flags.writeable:
+        # numba types a read-only array apart: it would compile a second kernel (seconds) here.
+        image = image.copy()
     points = np.zeros((4, edge_kernel.MAX_SAMPLES, 2))
     counts = np.zeros(4, dtype=np.intp)
-    edge_kernel.edge_points(np.ascontiguousarray(gray, dtype=np.uint8), corners, points, counts)
+    edge_kernel.edge_points(image, corners, points, counts)
     start = corners
     distorted = camera is not None and bool(np.any(camera.distortion))
     if distorted:

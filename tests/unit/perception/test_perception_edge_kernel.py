@@ -120,3 +120,20 @@ def test_an_unusable_numba_is_a_warning_and_the_numpy_fit(
     with caplog.at_level(logging.WARNING, logger="shared.perception.edge_kernel"):
         assert edge_kernel.available.__wrapped__() is False
     assert "NUMBA_DISABLE_JIT" in caplog.text
+
+
+def test_a_read_only_or_strided_frame_needs_no_new_compilation() -> None:
+    # A frame handed over from elsewhere (a decoded buffer is read-only) must be copied, not
+    # compile a second kernel for seconds in the frame loop; the corners are the same.
+    gray, found = _scene(3)
+    detected, _ = found[0]
+    expected = edges.refine_corners_compiled(gray, detected, CAMERA)
+    compiled = len(getattr(edge_kernel.edge_points, "signatures", ()))
+    frozen = gray.copy()
+    frozen.flags.writeable = False
+    wide = np.zeros((gray.shape[0], 2 * gray.shape[1]), np.uint8)
+    wide[:, ::2] = gray
+    for image in (frozen, wide[:, ::2]):
+        refined = edges.refine_corners_compiled(image, detected, CAMERA)
+        np.testing.assert_array_equal(refined, expected)
+    assert len(getattr(edge_kernel.edge_points, "signatures", ())) == compiled
