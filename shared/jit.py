@@ -24,7 +24,7 @@ except Exception as exc:  # pragma: no cover - numba is a pinned dependency
     numba = None  # type: ignore[assignment]
     NUMBA_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
 
-__all__ = ["NUMBA_IMPORT_ERROR", "jit", "numba", "unusable_reason"]
+__all__ = ["NUMBA_IMPORT_ERROR", "jit", "numba", "unusable_reason", "warmed_up"]
 
 
 def jit(func: _F) -> _F:
@@ -45,6 +45,24 @@ def jit(func: _F) -> _F:
         # can be written (read-only installs, no home directory).
         logger.warning("numba cache unavailable (%s); compiling in memory (NUMBA_CACHE_DIR)", exc)
         return numba.njit(cache=False, **options)(func)  # type: ignore[no-any-return]
+
+
+def warmed_up(warm_up: Callable[[], None], log: logging.Logger, fallback: str) -> bool:
+    """Whether compiled kernels can run here: numba usable and ``warm_up()`` (which compiles
+    them, or loads them from the disk cache) raising nothing. When not, ``log`` warns once with
+    the reason and ``fallback`` (what the caller does instead, e.g. "using the numpy step")."""
+    reason = unusable_reason()
+    if reason is not None:
+        log.warning("%s: %s", reason, fallback)
+        return False
+    try:
+        warm_up()
+    except Exception as exc:
+        log.warning(
+            "numba kernel failed to compile (%s: %s): %s", type(exc).__name__, exc, fallback
+        )
+        return False
+    return True
 
 
 def unusable_reason() -> str | None:

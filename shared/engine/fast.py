@@ -63,9 +63,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.jit import NUMBA_IMPORT_ERROR as _NUMBA_IMPORT_ERROR
 from shared.jit import jit as _jit
-from shared.jit import numba
+from shared.jit import warmed_up
 
 from .links import SUCCESSOR, Links
 from .params import EngineParams
@@ -792,19 +791,7 @@ def _warm_up() -> None:
 def available() -> bool:
     """Whether the compiled kernel can be used here; compiles it on the first call (seconds,
     once per machine thanks to the cache). Logs a warning and returns False when not."""
-    if numba is None:
-        logger.warning("numba is not importable (%s): using the numpy step", _NUMBA_IMPORT_ERROR)
-        return False
-    if numba.config.DISABLE_JIT:  # type: ignore[attr-defined]
-        logger.warning("NUMBA_DISABLE_JIT is set: using the numpy step")
-        return False
-    try:
-        _warm_up()
-    except Exception as exc:
-        logger.warning("numba kernel failed to compile (%s: %s): using the numpy step",
-                       type(exc).__name__, exc)  # fmt: skip
-        return False
-    return True
+    return warmed_up(_warm_up, logger, "using the numpy step")
 
 
 def compiled_versions() -> int:

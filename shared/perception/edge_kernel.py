@@ -27,7 +27,7 @@ import logging
 import numpy as np
 from numpy.typing import NDArray
 
-from shared.jit import jit, unusable_reason
+from shared.jit import jit, warmed_up
 
 from .frames import Array
 
@@ -225,14 +225,4 @@ def _warm_up() -> None:
 def available() -> bool:
     """Whether the compiled edge fit can be used here; compiles it on the first call. Logs a
     warning and returns False when not (the pipeline then uses the NumPy edge fit)."""
-    reason = unusable_reason()
-    if reason is not None:
-        logger.warning("%s: perception uses the numpy edge fit", reason)
-        return False
-    try:
-        _warm_up()
-    except Exception as exc:
-        logger.warning("the compiled edge fit failed (%s: %s): using the numpy one",
-                       type(exc).__name__, exc)  # fmt: skip
-        return False
-    return True
+    return warmed_up(_warm_up, logger, "perception uses the numpy edge fit")

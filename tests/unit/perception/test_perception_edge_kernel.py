@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from perception_fixtures import CAMERA, DICTIONARY, markers, overhead_camera, table_pose
 
+from shared import jit
 from shared.engine.pose import pose_compose, pose_inverse
 from shared.perception import edge_kernel, edges
 from shared.perception.camera import CameraModel
@@ -116,7 +117,7 @@ def test_an_unusable_numba_is_a_warning_and_the_numpy_fit(
     assert "no LLVM today" in caplog.text and "numpy" in caplog.text
 
     caplog.clear()
-    monkeypatch.setattr(edge_kernel, "unusable_reason", lambda: "NUMBA_DISABLE_JIT is set")
+    monkeypatch.setattr(jit, "unusable_reason", lambda: "NUMBA_DISABLE_JIT is set")
     with caplog.at_level(logging.WARNING, logger="shared.perception.edge_kernel"):
         assert edge_kernel.available.__wrapped__() is False
     assert "NUMBA_DISABLE_JIT" in caplog.text
