@@ -3,6 +3,13 @@
 Zenoh ignores Ctrl-C while the main thread is blocked in ``recv()`` or a ``get``, so services keep
 the main thread in ``Event.wait`` and do their work in callbacks and worker threads; the signal
 handler only sets the event, and the main thread then closes the session.
+
+A signal sent to the process may be delivered to any of its threads (Zenoh's runtime has a
+dozen). Python then runs its handler only when the main thread next executes bytecode, and a
+main thread blocked in ``Event.wait()`` would not: the service ignored that SIGINT (seen in CI as a
+hub that did not exit within 5 s; reproduced by sending SIGINT to one of a hub's other threads).
+The event of :func:`stop_on_signals` therefore waits in slices of :data:`SIGNAL_POLL_S` on the
+main thread, so that such a signal stops the service within that time.
 """
 
 from __future__ import annotations
@@ -11,6 +18,7 @@ import argparse
 import logging
 import signal
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
@@ -18,10 +26,31 @@ from typing import Any
 
 from shared.contract.topics import DEFAULT_PREFIX
 
+#: Longest the main thread sleeps without looking for a signal another thread caught [s].
+SIGNAL_POLL_S = 0.2
+
+
+class SignalStop(threading.Event):
+    """The stop event of a service: on the main thread, :meth:`wait` wakes every
+    :data:`SIGNAL_POLL_S` so that the interpreter runs a signal handler whose signal another
+    thread received (the module docstring); elsewhere it is a plain :class:`threading.Event`."""
+
+    def wait(self, timeout: float | None = None) -> bool:
+        """Block until the event is set or ``timeout`` [s] passed (None: until set)."""
+        if threading.current_thread() is not threading.main_thread():
+            return super().wait(timeout)
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = SIGNAL_POLL_S if deadline is None else deadline - time.monotonic()
+            if super().wait(min(max(left, 0.0), SIGNAL_POLL_S)):
+                return True
+            if deadline is not None and time.monotonic() >= deadline:
+                return False
+
 
 def stop_on_signals(logger: logging.Logger | None = None) -> threading.Event:
     """An Event set on SIGINT or SIGTERM; call from the main thread before opening a session."""
-    stop = threading.Event()
+    stop = SignalStop()
 
     def handle(signum: int, _frame: FrameType | None) -> None:
         if logger is not None:
