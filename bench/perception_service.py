@@ -46,6 +46,8 @@ def _write_inputs(tmp: Path, frames: int) -> tuple[Path, Path, Path, str]:
         images = [frame.image for frame in source]  # 8 noisy frames, repeated
     video = tmp / "markers.avi"
     writer = cv2.VideoWriter(str(video), cv2.VideoWriter.fourcc(*"MJPG"), RATE_HZ, camera.size)
+    if not writer.isOpened():
+        raise RuntimeError(f"OpenCV cannot write an MJPG video here ({video})")
     for k in range(frames):
         writer.write(images[k % len(images)])
     writer.release()
@@ -106,14 +108,14 @@ def run(seconds: float = 5.0) -> dict[str, Any]:
         cell.stop()
         summary = _SUMMARY.findall(cell.log("perception"))
     rate = len(counted) / seconds
-    gaps = np.diff([a[0] for a in counted]) * 1e3 if len(counted) > 1 else np.array([np.nan])
+    gaps = np.diff([a[0] for a in counted]) * 1e3
     return {
         "name": "perception service, 60 fps video",
         "source_fps": RATE_HZ,
         "seconds": seconds,
         "poses_per_s": round(rate, 1),
         "all_5_seen": round(float(np.mean([a[1] == 5 for a in counted])) if counted else 0.0, 3),
-        "gap_p99_ms": round(float(np.percentile(gaps, 99)), 1),
+        "gap_p99_ms": round(float(np.percentile(gaps, 99)), 1) if gaps.size else None,
         "median_ms_per_frame": float(summary[-1]) if summary else None,
     }
 

@@ -2,8 +2,8 @@
 
 ``with services(tmp) as cell: cell.start("hub", "--listen", cell.endpoint)`` starts each service
 as ``python -m services.NAME`` from the project root, its output in ``tmp/NAME.log``, without
-Rerun recordings; leaving the block sends each one SIGINT (the last started first) and kills
-what has not ended 5 s later.
+Rerun recordings; leaving the block stops them one by one with SIGINT (the last started first),
+killing one that has not ended 5 s later.
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ class Cell:
 
     def start(self, name: str, *args: str) -> subprocess.Popen[bytes]:
         """Start ``python -m services.NAME ARGS…``; its output goes to ``tmp/NAME.log``."""
+        if name in self.procs:
+            raise ValueError(f"{name} is already started in this cell")
         with (self.tmp / f"{name}.log").open("wb") as log:
             proc = subprocess.Popen(
                 [sys.executable, "-m", f"services.{name}", *args],
@@ -48,14 +50,15 @@ class Cell:
         return (self.tmp / f"{name}.log").read_text(encoding="utf-8", errors="replace")
 
     def stop(self) -> None:
-        """SIGINT to every service, the last started first; kill those still running after 5 s."""
+        """SIGINT to each service in turn, the last started first (the hub last, so that the
+        others close their sessions and write their last lines), each killed after 5 s."""
         for proc in reversed(self.procs.values()):
             proc.send_signal(signal.SIGINT)
-        for proc in self.procs.values():
             try:
                 proc.wait(5.0)
             except subprocess.TimeoutExpired:
                 proc.kill()
+                proc.wait()
 
 
 @contextlib.contextmanager

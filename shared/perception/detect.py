@@ -78,6 +78,8 @@ class MarkerDetector:
             if image.ndim == 2
             else np.asarray(cv2.cvtColor(image, cv2.COLOR_BGR2GRAY), np.uint8)
         )
+        if self.config.edge_fit and not gray.flags.writeable:
+            gray = gray.copy()  # once per frame: the compiled edge fit takes writeable arrays
         corners, ids, _rejected = self._detector.detectMarkers(gray)
         if ids is None:
             return []

@@ -12,11 +12,13 @@ loops over one marker's four edges:
 3. :func:`fit_corners`: a line through each edge's points (total least squares with Huber
    weights, as ``cv2.fitLine(DIST_HUBER)``), and each corner the intersection of its two edges.
 
-Two things differ from the reference, both below the edge fit's own error (corner errors
+Three things differ from the reference. Two are below the edge fit's own error (corner errors
 ≲ 0.05 px on rendered images, tests/unit/perception/test_perception_edge_kernel.py): the image
 is sampled by exact bilinear interpolation on the whole frame, where ``cv2.remap`` rounds the
-sample positions to 1/32 px on a crop; and the Huber fit is iterated from the least-squares line,
-where ``cv2.fitLine`` also tries random restarts.
+sample positions to 1/32 px on a crop; and the Huber fit is iterated from the least-squares line
+to convergence, where ``cv2.fitLine`` also tries random restarts and stops at 0.01 px. The third
+is on a flat patch (no edge at all): a sample without any gradient is not an edge point here, so
+the detector's corners stay, where the reference fits lines through the window positions.
 """
 
 from __future__ import annotations

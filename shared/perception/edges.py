@@ -121,10 +121,10 @@ def refine_corners_compiled(
     gray: NDArray[np.uint8], corners: Array, camera: CameraModel | None = None
 ) -> Array:
     """:func:`refine_corners` with the compiled kernels of :mod:`.edge_kernel`."""
-    corners = np.ascontiguousarray(corners, dtype=np.float64)
+    # numba types a read-only array apart: it would compile a second kernel (seconds) here.
+    corners = np.array(corners, dtype=np.float64)  # a copy, writeable and contiguous
     image = np.ascontiguousarray(gray, dtype=np.uint8)
     if not image.flags.writeable:
-        # numba types a read-only array apart: it would compile a second kernel (seconds) here.
         image = image.copy()
     points = np.zeros((4, edge_kernel.MAX_SAMPLES, 2))
     counts = np.zeros(4, dtype=np.intp)
@@ -140,7 +140,8 @@ def refine_corners_compiled(
     moved = np.any(fitted != start, axis=1)
     if distorted and np.any(moved):
         fitted[moved] = _distort(fitted[moved], camera)
-    keep = ~moved | (np.linalg.norm(fitted - corners, axis=1) > MAX_SHIFT_PX)
+    # Written so that a NaN shift keeps the detector's corner too, as the reference does.
+    keep = ~moved | ~(np.linalg.norm(fitted - corners, axis=1) <= MAX_SHIFT_PX)
     fitted[keep] = corners[keep]
     return fitted
 

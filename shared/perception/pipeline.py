@@ -140,7 +140,8 @@ class PerceptionPipeline:
         self.config = config
         detector = config.detector or DetectorConfig(dictionary=config.references.dictionary)
         self._detector = MarkerDetector(detector, config.camera)
-        self._pose_camera_base = pose_one.inverse(np.asarray(config.pose_base_camera, np.float64))
+        self._pose_base_camera = np.array(config.pose_base_camera, dtype=np.float64)
+        self._pose_camera_base = pose_one.inverse(self._pose_base_camera)
         self._rotation_camera_base = rotation_of(self._pose_camera_base)
         self._radii: dict[str, float] = {}  # a reference's radius: its first marker's
         for spec in config.references.markers.values():
@@ -193,7 +194,7 @@ class PerceptionPipeline:
             pose_camera_marker = refine_with_depth(
                 pose_camera_marker, frame.depth, detection.corners
             )
-        pose_base_marker = pose_one.compose(self.config.pose_base_camera, pose_camera_marker)
+        pose_base_marker = pose_one.compose(self._pose_base_camera, pose_camera_marker)
         return MarkerObservation(
             spec.marker_id,
             spec.reference_id,

@@ -138,3 +138,14 @@ def test_a_read_only_or_strided_frame_needs_no_new_compilation() -> None:
         refined = edges.refine_corners_compiled(image, detected, CAMERA)
         np.testing.assert_array_equal(refined, expected)
     assert len(getattr(edge_kernel.edge_points, "signatures", ())) == compiled
+
+
+def test_read_only_corners_need_no_new_compilation_either() -> None:
+    gray, found = _scene(4)
+    detected, _ = found[0]
+    expected = edges.refine_corners_compiled(gray, detected, CAMERA)
+    compiled = len(getattr(edge_kernel.fit_corners, "signatures", ()))
+    frozen = detected.copy()
+    frozen.flags.writeable = False
+    np.testing.assert_array_equal(edges.refine_corners_compiled(gray, frozen, CAMERA), expected)
+    assert len(getattr(edge_kernel.fit_corners, "signatures", ())) == compiled
