@@ -10,12 +10,13 @@
   one farther is a mistake (wrong order, Euler angles, a typo) and is refused.
 
 The engine's model, the message contract, the file formats, perception and the robot all check
-poses here, so that they agree at the border. Only NumPy (and the project's base error) is
-imported: any module can use this one.
+poses here, so that they agree at the border. Only NumPy, ``math`` and the project's base error
+are imported: any module can use this one.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -66,6 +67,21 @@ def normalised(poses: Array, norms: Array) -> Array:
     return out
 
 
+def valid_quaternion_norm(pose: Array) -> float | None:
+    """The quaternion length of one pose (7,) [-] when the pose is valid (finite, the length
+    within :data:`QUAT_NORM_TOLERANCE` of 1), else None (the array path then says why).
+
+    In Python floats, equal to :func:`quaternion_norms` to the bit (the same left-to-right sum):
+    a dozen NumPy calls on 7 numbers cost ~10 µs, and a scene update's poses are each checked
+    at two borders.
+    """
+    x, y, z, qx, qy, qz, qw = pose.tolist()
+    norm = math.sqrt(((qx * qx + qy * qy) + qz * qz) + qw * qw)
+    if not all(map(math.isfinite, (x, y, z, qx, qy, qz, qw))):
+        return None
+    return norm if abs(norm - 1.0) <= QUAT_NORM_TOLERANCE else None
+
+
 def check_pose(pose: Any, what: str, error: type[Exception] = PoseError) -> Array:
     """``pose`` as a float array of shape (…, 7) with unit quaternions, or raise ``error``.
 
@@ -73,6 +89,10 @@ def check_pose(pose: Any, what: str, error: type[Exception] = PoseError) -> Arra
     ``error`` lets a package raise its own type (the engine's ``InvalidScene``…).
     """
     arr = np.array(pose, dtype=np.float64)
+    if arr.shape == (7,) and (norm := valid_quaternion_norm(arr)) is not None:
+        if abs(norm - 1.0) > QUAT_EXACT_TOLERANCE:  # as normalised() does it
+            arr[3:] /= norm
+        return arr
     if arr.shape[-1:] != (7,):
         raise error(f"{what}: a pose has 7 numbers {POSE_LAYOUT}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

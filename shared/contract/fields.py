@@ -22,6 +22,7 @@ from shared.conventions import (
     first_off_unit,
     normalised,
     quaternion_norms,
+    valid_quaternion_norm,
 )
 from shared.errors import PbdError
 
@@ -191,6 +192,12 @@ def poses(value: Any, path: str, rows: bool) -> Array:
     angles…).
     """
     arr = array(value, path, (None, 7) if rows else (7,))
+    if not rows and (norm := valid_quaternion_norm(arr)) is not None:
+        if abs(norm - 1.0) > QUAT_EXACT_TOLERANCE:  # as normalised() does it, in a new array
+            arr = arr.copy()
+            arr[3:] /= norm
+            arr.flags.writeable = False
+        return arr
     norms = quaternion_norms(arr)
     first = first_off_unit(norms)
     if first is not None:

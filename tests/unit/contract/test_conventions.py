@@ -108,4 +108,49 @@ def test_the_conventions_import_only_numpy_and_the_base_error() -> None:
             imported |= {alias.name.split(".")[0] for alias in node.names}
         elif isinstance(node, ast.ImportFrom) and node.module:
             imported.add(node.module)
-    assert imported <= {"__future__", "typing", "numpy", "numpy.typing", "shared.errors"}
+    allowed = {"__future__", "math", "typing", "numpy", "numpy.typing", "shared.errors"}
+    assert imported <= allowed
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_single_pose_is_checked_as_a_batch_is_to_the_bit(seed: int) -> None:
+    # One pose takes a path in Python floats; a batch of one the array path: the same numbers,
+    # renormalised or kept exactly alike, and the same errors.
+    rng = np.random.default_rng(seed)
+    for scale in (1.0, 1.0 + 1e-13, 1.0 - 3e-13, 1.0 + 5e-7, 1.0 - 9e-4, 1.0 + 2e-3, np.nan):
+        for _ in range(25):
+            q = rng.normal(size=4)
+            pose = np.concatenate((rng.normal(size=3), scale * q / np.linalg.norm(q)))
+            try:
+                batch: Any = check_pose(pose[None, :], "p")[0]
+            except PoseError as exc:
+                batch = str(exc)
+            try:
+                single: Any = check_pose(pose, "p")
+            except PoseError as exc:
+                single = str(exc)
+            if isinstance(batch, str):
+                assert single == batch and not abs(scale - 1.0) <= QUAT_NORM_TOLERANCE
+            else:
+                assert single.tobytes() == batch.tobytes(), (scale, pose)
+    # The caller's array is never changed, and the result is a new array.
+    pose = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 + 1e-6])
+    kept = pose.copy()
+    assert check_pose(pose, "p") is not pose
+    np.testing.assert_array_equal(pose, kept)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_contract_checks_a_single_pose_as_a_row_of_poses_to_the_bit(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    for scale in (1.0, 1.0 + 1e-13, 1.0 + 5e-7, 1.0 - 9e-4, 1.0 + 2e-3):
+        for _ in range(25):
+            q = rng.normal(size=4)
+            pose = np.concatenate((rng.normal(size=3), scale * q / np.linalg.norm(q)))
+            if not abs(scale - 1.0) <= QUAT_NORM_TOLERANCE:
+                with pytest.raises(InvalidMessage, match="quaternion length"):
+                    poses(pose.tolist(), "p", rows=False)
+                continue
+            single = poses(pose.tolist(), "p", rows=False)
+            row = poses([pose.tolist()], "p", rows=True)[0]
+            assert single.tobytes() == row.tobytes() and not single.flags.writeable
