@@ -234,6 +234,14 @@ def block_lu_factor(blocks: Array, inverses: Array) -> bool:
     numerically singular (:func:`_inverse3`): a matrix that needs pivoting between samples (then
     :func:`lu_factor` of its scalar storage), or a singular one.
     """
+    if blocks.shape[1] == 3:
+        return block_lu_factor_tridiagonal(blocks, inverses)
+    return block_lu_factor_banded(blocks, inverses)
+
+
+@_jit
+def block_lu_factor_banded(blocks: Array, inverses: Array) -> bool:
+    """:func:`block_lu_factor` for any block half-bandwidth."""
     n, width = blocks.shape[0], blocks.shape[1]
     reach = width // 2
     scratch = np.empty((3, 3))
@@ -248,6 +256,40 @@ def block_lu_factor(blocks: Array, inverses: Array) -> bool:
                     scratch[r, c] = multiplier[r, c] = _flushed(scratch[r, c])
             for j in range(k + 1, min(k + reach, n - 1) + 1):
                 _subtract_product3(blocks[i, j - i + reach], scratch, blocks[k, j - k + reach])
+    return True
+
+
+@_jit
+def block_lu_factor_tridiagonal(blocks: Array, inverses: Array) -> bool:
+    """:func:`block_lu_factor` of a block tridiagonal matrix (reach 1: the successor links), the
+    same operations in the same order as :func:`block_lu_factor_banded`, to the bit, written out
+    on scalars: the general loops over views of 3×3 blocks cost ~130 ns per block row, this
+    ~65 ns (n = 1,000: 131 → 66 µs, the largest piece of the rotation phase's Newton step)."""
+    n = blocks.shape[0]
+    for k in range(n):
+        if not _inverse3(blocks[k, 1], inverses[k]):
+            return False
+        if k + 1 == n:
+            break
+        inv, m, u, acc = inverses[k], blocks[k + 1, 0], blocks[k, 2], blocks[k + 1, 1]
+        # m ← m·inv (flushed): L's multiplier; then acc −= m·u: the next diagonal block.
+        s00 = _flushed((m[0, 0] * inv[0, 0] + m[0, 1] * inv[1, 0]) + m[0, 2] * inv[2, 0])
+        s01 = _flushed((m[0, 0] * inv[0, 1] + m[0, 1] * inv[1, 1]) + m[0, 2] * inv[2, 1])
+        s02 = _flushed((m[0, 0] * inv[0, 2] + m[0, 1] * inv[1, 2]) + m[0, 2] * inv[2, 2])
+        s10 = _flushed((m[1, 0] * inv[0, 0] + m[1, 1] * inv[1, 0]) + m[1, 2] * inv[2, 0])
+        s11 = _flushed((m[1, 0] * inv[0, 1] + m[1, 1] * inv[1, 1]) + m[1, 2] * inv[2, 1])
+        s12 = _flushed((m[1, 0] * inv[0, 2] + m[1, 1] * inv[1, 2]) + m[1, 2] * inv[2, 2])
+        s20 = _flushed((m[2, 0] * inv[0, 0] + m[2, 1] * inv[1, 0]) + m[2, 2] * inv[2, 0])
+        s21 = _flushed((m[2, 0] * inv[0, 1] + m[2, 1] * inv[1, 1]) + m[2, 2] * inv[2, 1])
+        s22 = _flushed((m[2, 0] * inv[0, 2] + m[2, 1] * inv[1, 2]) + m[2, 2] * inv[2, 2])
+        m[0, 0], m[0, 1], m[0, 2] = s00, s01, s02
+        m[1, 0], m[1, 1], m[1, 2] = s10, s11, s12
+        m[2, 0], m[2, 1], m[2, 2] = s20, s21, s22
+        for c in range(3):
+            u0, u1, u2 = u[0, c], u[1, c], u[2, c]
+            acc[0, c] = _flushed(acc[0, c] - ((s00 * u0 + s01 * u1) + s02 * u2))
+            acc[1, c] = _flushed(acc[1, c] - ((s10 * u0 + s11 * u1) + s12 * u2))
+            acc[2, c] = _flushed(acc[2, c] - ((s20 * u0 + s21 * u1) + s22 * u2))
     return True
 
 

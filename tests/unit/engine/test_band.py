@@ -130,3 +130,25 @@ def test_block_cholesky_solves_the_symmetric_part(reach: int) -> None:
     assert block_is_symmetric(indefinite, 1e-14)
     assert not block_cholesky_factor(indefinite, 0.0, chol)
     assert block_cholesky_factor(indefinite, 0.02 * lowest, chol)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_tridiagonal_block_lu_is_the_banded_one_to_the_bit(seed: int) -> None:
+    # The reach-1 factorisation written out on scalars must do the general one's operations in
+    # its order: the compiled and NumPy solves are compared to 1e-9 on top of it.
+    from shared.engine.band import block_lu_factor_banded, block_lu_factor_tridiagonal
+
+    rng = np.random.default_rng(40 + seed)
+    dense = _random_band(60, 5, rng)
+    rows, cols = np.indices(dense.shape)
+    dense[np.abs(rows // 3 - cols // 3) > 1] = 0.0
+    dense += 4.0 * np.eye(60)
+    dense[3:6, 0:3] *= 1e-110  # a multiplier below the flushing threshold: flushed alike
+    banded, tridiagonal = _blocks(dense, 1), _blocks(dense, 1)
+    inv_banded, inv_tridiagonal = np.empty((20, 3, 3)), np.empty((20, 3, 3))
+    assert block_lu_factor_banded(banded, inv_banded)
+    assert block_lu_factor_tridiagonal(tridiagonal, inv_tridiagonal)
+    assert banded.tobytes() == tridiagonal.tobytes()
+    assert inv_banded.tobytes() == inv_tridiagonal.tobytes()
+    singular = _blocks(np.eye(6) - np.diag([0, 1, 0, 0, 0, 0]), 1)
+    assert not block_lu_factor_tridiagonal(singular, np.empty((2, 3, 3)))
