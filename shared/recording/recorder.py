@@ -141,6 +141,7 @@ class Recorder:
         self._statics: dict[str, tuple[rr.AsComponents, ...]] = {}
         self._files: dict[tuple[Path, str], None] = {}
         self._blueprint: rrb.Blueprint | None = None
+        self._layout: Path | None = None  # the layout saved as a file, once a segment needs it
         self._pruned = False
 
     @property
@@ -205,10 +206,20 @@ class Recorder:
         self._check_size()
 
     def send_blueprint(self, blueprint: rrb.Blueprint) -> None:
-        """Send the viewer layout (the recorder sends :func:`default_blueprint` when opened)."""
-        if self._stream is not None:
-            self._stream.send_blueprint(blueprint, make_active=True, make_default=True)
-            self._blueprint = blueprint
+        """Send the viewer layout (the recorder sends :func:`default_blueprint` when opened).
+
+        Every new segment starts with it too, so that a segment opens alone: logged from
+        ``<service>.rbl`` beside the segments (written at the first new segment), not sent
+        again. rerun-sdk 0.41's ``send_blueprint`` builds a new in-memory blueprint stream on
+        each call and never frees it (0.35–1.7 MiB a call, measured); at a segment a second, as
+        a 1 kHz scene flood into 2 MiB segments makes them, the engine grew by ~0.9 MiB/s. The
+        file holds the same blueprint store and activation command (make active, make
+        default) as ``send_blueprint`` sends.
+        """
+        if self._stream is None:
+            return
+        self._stream.send_blueprint(blueprint, make_active=True, make_default=True)
+        self._blueprint, self._layout = blueprint, None
 
     def _check_size(self) -> None:
         """Start a new segment once this one has reached the policy's size (looked at once per
@@ -236,7 +247,10 @@ class Recorder:
         self.path = path
         self._stream.send_recording_name(f"{self.run_id} {self.service}")
         if self._blueprint is not None:
-            self.send_blueprint(self._blueprint)
+            if self._layout is None or not self._layout.is_file():
+                self._layout = folder / f"{self.service}.rbl"
+                self._blueprint.save(APPLICATION_ID, str(self._layout))
+            self._stream.log_file_from_path(self._layout)
         for entity_path, data in self._statics.items():
             self._stream.log(entity_path, data[0], *data[1:], static=True)
         for file_path, prefix in self._files:

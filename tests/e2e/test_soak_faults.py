@@ -1,7 +1,8 @@
 """The long fault runs of ``make soak`` on the launched stack: every service SIGKILLed several
 times, each back within 3 s (the hub's clients within 2 s of it) with the rest answering; and
-1 kHz scene updates for 60 s with the engine's memory growth ≤ 10 % and its recording bounded
-by the size policy (docs/reliability.md has the figures)."""
+1 kHz scene updates for 60 s with the engine's memory flat (≤ 10 % from 10 s in, ≤ 5 % over the
+flood's second half) and its recording bounded by the size policy (docs/reliability.md has the
+figures)."""
 
 from __future__ import annotations
 
@@ -126,24 +127,33 @@ def test_a_1khz_scene_flood_for_60_s_leaves_memory_and_recording_bounded(up: Up)
         flood = threading.Thread(target=_flood, args=(session, stop, sent), daemon=True)
         start = time.monotonic()
         flood.start()
+        rss: list[tuple[float, int]] = []  # (seconds into the flood, engine RSS [B])
         try:
-            wait_until(lambda: time.monotonic() - start >= WARM_S, WARM_S + 1.0, "warm-up")
-            warm_rss = engine.memory_info().rss
-            wait_until(lambda: time.monotonic() - start >= FLOOD_S, FLOOD_S + 1.0, "the flood")
+            for mark in np.arange(WARM_S, FLOOD_S + 0.5, 5.0):
+                at = start + float(mark)
+                time.sleep(max(0.0, at - time.monotonic()))  # a sampling clock, not a condition
+                rss.append((float(mark), engine.memory_info().rss))
         finally:
             stop.set()
             flood.join(10.0)
         elapsed = time.monotonic() - start
-        end_rss = engine.memory_info().rss
         status = request(session, TOPICS.engine_status(), None, EngineStatus, 10.0)
         assert status.scenes_received >= 0.5 * sent[0], status
-    growth = end_rss / warm_rss - 1.0
+    # A leak grows the whole time; filling buffers levels off: the second half of the flood
+    # must stay nearly flat as well. (This test found one: ~0.9 MiB/s, the recording's blueprint
+    # sent again into every new segment, shared/recording/recorder.py; +8.5 % and +12.7 % in
+    # two CI runs, +42.8 % over 180 s. Without it: -0.6 %.)
+    (_, warm_rss), (_, end_rss) = rss[0], rss[-1]
+    half_rss = next(r for t, r in rss if t >= (WARM_S + FLOOD_S) / 2.0)
+    growth, late_growth = end_rss / warm_rss - 1.0, end_rss / half_rss - 1.0
     kept = segments(folder, "engine")
     total = total_bytes(folder, "engine")
     print(
         f"flood: {sent[0]} scenes in {elapsed:.0f} s ({sent[0] / elapsed:.0f}/s), engine "
         f"received {status.scenes_received}, applied {status.scenes_applied}; RSS "
-        f"{warm_rss / MIB:.0f} → {end_rss / MIB:.0f} MiB ({growth:+.1%}); engine recording "
+        f"{warm_rss / MIB:.0f} → {half_rss / MIB:.0f} → {end_rss / MIB:.0f} MiB ({growth:+.1%}, "
+        f"second half {late_growth:+.1%}; every 5 s: "
+        f"{', '.join(f'{r / MIB:.0f}' for _, r in rss)}); engine recording "
         f"{total / MIB:.1f} MiB in {len(kept)} segments (newest #{kept[-1][0]}), cap {CAP_MIB} MiB"
     )
     assert engine.pid == up.pid("engine")  # not restarted meanwhile
@@ -151,6 +161,7 @@ def test_a_1khz_scene_flood_for_60_s_leaves_memory_and_recording_bounded(up: Up)
     # load average of 18); below half of it the run would not be a flood any more.
     assert sent[0] >= 0.5 * FLOOD_HZ * FLOOD_S
     assert kept[0][0] >= 1  # the cap was reached: the first segments are gone
+    assert late_growth <= 0.05
     assert growth <= 0.10
     # The cap, plus per segment what one check period (1 s) can overshoot at the flood's rate.
     assert total <= (CAP_MIB + (CAP_MIB // SEGMENT_MIB) * 3) * MIB

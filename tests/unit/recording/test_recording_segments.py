@@ -69,6 +69,29 @@ def test_a_long_recording_rotates_and_keeps_at_most_its_cap(tmp_path: Path) -> N
     assert max(i for batch in its for i in batch if i is not None) == 199
 
 
+def test_new_segments_take_the_layout_from_a_file_not_from_send_blueprint(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # rerun-sdk 0.41 keeps every send_blueprint's in-memory blueprint stream: one call per new
+    # segment grew a flooded engine by ~0.9 MiB/s. The layout goes in once; the segments after
+    # the first log it from <service>.rbl, and each still carries it.
+    sent: list[object] = []
+    original = rr.RecordingStream.send_blueprint
+
+    def counting(self: rr.RecordingStream, *args: object, **kwargs: object) -> None:
+        sent.append(args[0] if args else kwargs.get("blueprint"))
+        original(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(rr.RecordingStream, "send_blueprint", counting)
+    run = new_run_id()
+    _flood(tmp_path, run, 60, SegmentPolicy(segment_bytes=SEGMENT, max_bytes=CAP, check_period_s=0))
+    kept = segments(tmp_path / run, "engine")
+    assert len(kept) >= 3 and kept[0][0] >= 1  # rotated several times
+    assert len(sent) == 1  # at the open only
+    assert (tmp_path / run / "engine.rbl").is_file()
+    assert all(has_blueprint(segment) for _, segment in kept)
+
+
 def test_below_a_segment_nothing_changes(tmp_path: Path) -> None:
     run = new_run_id()
     _flood(tmp_path, run, 5, SegmentPolicy(segment_bytes=SEGMENT, max_bytes=CAP))
