@@ -15,20 +15,14 @@ two together.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import signal
-import subprocess
-import sys
 import tempfile
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import zenoh
 
-from bench.ports import free_port
+from bench.stack import services
 from shared.contract.convert import demonstration_to_msg
 from shared.contract.demostore_api import DemoRef
 from shared.contract.session import load_config, request, wait_for_token
@@ -36,56 +30,27 @@ from shared.contract.topics import Topics
 from shared.engine.examples import pick_and_place
 
 TOPICS = Topics()
-REPO = Path(__file__).resolve().parent.parent
 #: How long make up's setup waits for ``pbd engine load`` [s].
 SETUP_TIMEOUT_S = 10.0
 #: How long this bench waits for anything [s]: far longer than a compilation takes.
 PATIENCE_S = 300.0
 
 
-@contextlib.contextmanager
-def _process(
-    name: str, args: list[str], log: Path, env: dict[str, str]
-) -> Iterator[subprocess.Popen[bytes]]:
-    """``python -m services.NAME ARGS``, stopped with SIGINT (SIGKILL after 10 s) on exit."""
-    with log.open("wb") as out:
-        proc = subprocess.Popen(
-            [sys.executable, "-m", f"services.{name}", *args],
-            cwd=REPO,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-            env=env,
-        )
-        try:
-            yield proc
-        finally:
-            proc.send_signal(signal.SIGINT)
-            try:
-                proc.wait(10.0)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
-
-
 def first_load(cache: Path, tmp: Path) -> dict[str, Any]:
     """One fresh engine with numba cache directory ``cache``: its start and its first load."""
-    endpoint = f"tcp/127.0.0.1:{free_port()}"
-    env = {**os.environ, "RUST_LOG": "error", "RERUN": "off", "NUMBA_CACHE_DIR": str(cache)}
     demo = pick_and_place(300)
-    with contextlib.ExitStack() as stack:
-        stack.enter_context(_process("hub", ["--listen", endpoint], tmp / "hub.log", env))
-        store = ["--db", str(tmp / "demos.sqlite"), "--connect", endpoint]
-        stack.enter_context(_process("demostore", store, tmp / "demostore.log", env))
-        session = stack.enter_context(zenoh.open(load_config("client", connect=(endpoint,))))
-        wait_for_token(session, TOPICS.alive("demostore"), PATIENCE_S)
-        ref = request(session, TOPICS.demostore("put"), demonstration_to_msg(demo), DemoRef)
-        t0 = time.perf_counter()
-        engine = ["--connect", endpoint]
-        stack.enter_context(_process("engine", engine, tmp / "engine.log", env))
-        wait_for_token(session, TOPICS.alive("engine"), PATIENCE_S)
-        t_ready = time.perf_counter()
-        request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, PATIENCE_S)
-        t_loaded = time.perf_counter()
+    with services(tmp, env={"NUMBA_CACHE_DIR": str(cache)}, stop_timeout_s=10.0) as cell:
+        cell.start("hub", "--listen", cell.endpoint)
+        cell.start("demostore", "--db", str(tmp / "demos.sqlite"), "--connect", cell.endpoint)
+        with zenoh.open(load_config("client", connect=(cell.endpoint,))) as session:
+            wait_for_token(session, TOPICS.alive("demostore"), PATIENCE_S)
+            ref = request(session, TOPICS.demostore("put"), demonstration_to_msg(demo), DemoRef)
+            t0 = time.perf_counter()
+            cell.start("engine", "--connect", cell.endpoint)
+            wait_for_token(session, TOPICS.alive("engine"), PATIENCE_S)
+            t_ready = time.perf_counter()
+            request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, PATIENCE_S)
+            t_loaded = time.perf_counter()
     load_s = t_loaded - t_ready
     return {
         "ready_s": t_ready - t0,

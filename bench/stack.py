@@ -13,7 +13,7 @@ import os
 import signal
 import subprocess
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 from bench.ports import free_port
@@ -24,11 +24,14 @@ REPO = Path(__file__).resolve().parent.parent
 class Cell:
     """Running service processes by name, and the hub endpoint they connect to."""
 
-    def __init__(self, tmp: Path) -> None:
+    def __init__(
+        self, tmp: Path, env: Mapping[str, str] | None = None, stop_timeout_s: float = 5.0
+    ) -> None:
         self.tmp = tmp
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
         self.procs: dict[str, subprocess.Popen[bytes]] = {}
-        self._env = {**os.environ, "RUST_LOG": "error", "RERUN": "off"}
+        self._env = {**os.environ, "RUST_LOG": "error", "RERUN": "off", **(env or {})}
+        self._stop_timeout_s = stop_timeout_s
 
     def start(self, name: str, *args: str) -> subprocess.Popen[bytes]:
         """Start ``python -m services.NAME ARGS…``; its output goes to ``tmp/NAME.log``."""
@@ -51,20 +54,24 @@ class Cell:
 
     def stop(self) -> None:
         """SIGINT to each service in turn, the last started first (the hub last, so that the
-        others close their sessions and write their last lines), each killed after 5 s."""
+        others close their sessions and write their last lines), each killed after the stop
+        timeout (5 s by default)."""
         for proc in reversed(self.procs.values()):
             proc.send_signal(signal.SIGINT)
             try:
-                proc.wait(5.0)
+                proc.wait(self._stop_timeout_s)
             except subprocess.TimeoutExpired:
                 proc.kill()
                 proc.wait()
 
 
 @contextlib.contextmanager
-def services(tmp: Path) -> Iterator[Cell]:
-    """A :class:`Cell` whose processes are stopped when the block is left."""
-    cell = Cell(tmp)
+def services(
+    tmp: Path, env: Mapping[str, str] | None = None, stop_timeout_s: float = 5.0
+) -> Iterator[Cell]:
+    """A :class:`Cell` whose processes are stopped when the block is left; ``env`` adds to the
+    services' environment."""
+    cell = Cell(tmp, env, stop_timeout_s)
     try:
         yield cell
     finally:

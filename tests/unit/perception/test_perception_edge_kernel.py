@@ -123,29 +123,23 @@ def test_an_unusable_numba_is_a_warning_and_the_numpy_fit(
     assert "NUMBA_DISABLE_JIT" in caplog.text
 
 
-def test_a_read_only_or_strided_frame_needs_no_new_compilation() -> None:
-    # A frame handed over from elsewhere (a decoded buffer is read-only) must be copied, not
-    # compile a second kernel for seconds in the frame loop; the corners are the same.
+def test_read_only_or_strided_inputs_need_no_new_compilation() -> None:
+    # A frame or corners handed over from elsewhere (a decoded buffer is read-only) must be
+    # copied, not compile a second kernel for seconds in the frame loop; the corners are the same.
     gray, found = _scene(3)
     detected, _ = found[0]
     expected = edges.refine_corners_compiled(gray, detected, CAMERA)
-    compiled = len(getattr(edge_kernel.edge_points, "signatures", ()))
-    frozen = gray.copy()
-    frozen.flags.writeable = False
+    kernels = (edge_kernel.edge_points, edge_kernel.fit_corners)
+    compiled = [len(getattr(k, "signatures", ())) for k in kernels]
+    frozen_gray, frozen_corners = gray.copy(), detected.copy()
+    frozen_gray.flags.writeable = frozen_corners.flags.writeable = False
     wide = np.zeros((gray.shape[0], 2 * gray.shape[1]), np.uint8)
     wide[:, ::2] = gray
-    for image in (frozen, wide[:, ::2]):
-        refined = edges.refine_corners_compiled(image, detected, CAMERA)
+    for image, corners in (
+        (frozen_gray, detected),
+        (wide[:, ::2], detected),
+        (gray, frozen_corners),
+    ):
+        refined = edges.refine_corners_compiled(image, corners, CAMERA)
         np.testing.assert_array_equal(refined, expected)
-    assert len(getattr(edge_kernel.edge_points, "signatures", ())) == compiled
-
-
-def test_read_only_corners_need_no_new_compilation_either() -> None:
-    gray, found = _scene(4)
-    detected, _ = found[0]
-    expected = edges.refine_corners_compiled(gray, detected, CAMERA)
-    compiled = len(getattr(edge_kernel.fit_corners, "signatures", ()))
-    frozen = detected.copy()
-    frozen.flags.writeable = False
-    np.testing.assert_array_equal(edges.refine_corners_compiled(gray, frozen, CAMERA), expected)
-    assert len(getattr(edge_kernel.fit_corners, "signatures", ())) == compiled
+    assert [len(getattr(k, "signatures", ())) for k in kernels] == compiled
