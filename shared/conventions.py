@@ -67,19 +67,27 @@ def normalised(poses: Array, norms: Array) -> Array:
     return out
 
 
-def valid_quaternion_norm(pose: Array) -> float | None:
-    """The quaternion length of one pose (7,) [-] when the pose is valid (finite, the length
-    within :data:`QUAT_NORM_TOLERANCE` of 1), else None (the array path then says why).
+def unit_pose(pose: Array) -> Array | None:
+    """One valid pose (7,) as the array path of :func:`check_pose` returns it, to the bit:
+    ``pose`` itself when its quaternion is within :data:`QUAT_EXACT_TOLERANCE` of unit length,
+    a normalised copy when within :data:`QUAT_NORM_TOLERANCE`; None when the pose is not
+    finite or farther off (the array path then says why).
 
-    In Python floats, equal to :func:`quaternion_norms` to the bit (the same left-to-right sum):
-    a dozen NumPy calls on 7 numbers cost ~10 µs, and a scene update's poses are each checked
-    at two borders.
+    In Python floats (the length as :func:`quaternion_norms` sums it, left to right): a dozen
+    NumPy calls on 7 numbers cost ~10 µs, and a scene update's poses are each checked at two
+    borders.
     """
     x, y, z, qx, qy, qz, qw = pose.tolist()
     norm = math.sqrt(((qx * qx + qy * qy) + qz * qz) + qw * qw)
     if not all(map(math.isfinite, (x, y, z, qx, qy, qz, qw))):
         return None
-    return norm if abs(norm - 1.0) <= QUAT_NORM_TOLERANCE else None
+    if not abs(norm - 1.0) <= QUAT_NORM_TOLERANCE:
+        return None
+    if abs(norm - 1.0) <= QUAT_EXACT_TOLERANCE:
+        return pose
+    out = pose.copy()
+    out[3:] /= norm
+    return out
 
 
 def check_pose(pose: Any, what: str, error: type[Exception] = PoseError) -> Array:
@@ -89,10 +97,8 @@ def check_pose(pose: Any, what: str, error: type[Exception] = PoseError) -> Arra
     ``error`` lets a package raise its own type (the engine's ``InvalidScene``…).
     """
     arr = np.array(pose, dtype=np.float64)
-    if arr.shape == (7,) and (norm := valid_quaternion_norm(arr)) is not None:
-        if abs(norm - 1.0) > QUAT_EXACT_TOLERANCE:  # as normalised() does it
-            arr[3:] /= norm
-        return arr
+    if arr.shape == (7,) and (checked := unit_pose(arr)) is not None:
+        return checked
     if arr.shape[-1:] != (7,):
         raise error(f"{what}: a pose has 7 numbers {POSE_LAYOUT}, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):

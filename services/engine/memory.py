@@ -99,21 +99,23 @@ class EngineMemory:
             # worker may then spend seconds in its first steps before it flushes again.
             self._written_at = -float("inf")
 
-    def applied(self, scene: SceneUpdate) -> None:
+    def applied(self, scene: SceneUpdate, write: bool = True) -> None:
         """``scene`` was applied to the loaded demonstration: remember it (now, or by a
-        :meth:`flush` within :data:`WRITE_PERIOD_S`)."""
+        :meth:`flush` within :data:`WRITE_PERIOD_S`; ``write=False``: only by a flush)."""
         with self._lock:
             if self._demo is not None:
                 self._scene, self._refused, self._pending = scene, None, True
-        self.flush()
+        if write:
+            self.flush()
 
-    def refused(self, scene: SceneUpdate | None) -> None:
+    def refused(self, scene: SceneUpdate | None, write: bool = True) -> None:
         """``scene`` (the newest refused since the applied one; None: none) makes the references
         it names stale: remember it like an applied scene (now, or by a :meth:`flush`)."""
         with self._lock:
             if self._demo is not None and self._scene is not None and scene is not self._refused:
                 self._refused, self._pending = scene, True
-        self.flush()
+        if write:
+            self.flush()
 
     def flush(self, force: bool = False) -> None:
         """Write the newest applied scene if one waits and the period passed (or ``force``)."""

@@ -168,20 +168,19 @@ class SceneWorker:
         which writes the newest applied scene at most WRITE_PERIOD_S late."""
         taken, self._taken = self._taken, None
         try:
-            if taken is None:
-                self.memory.flush()
-                return
-            scene, refused, sim = taken
-            # Under the lock, and only if no other demonstration was loaded since the scene was
-            # taken: a load clears the file's scene (control.py), and an older scene written
-            # after that would be resumed with the new demonstration.
-            with self.lock:
-                if self.core.simulation is not sim:
-                    return
-                if scene is not None:
-                    self.memory.applied(scene)
-                else:
-                    self.memory.refused(refused)
+            if taken is not None:
+                scene, refused, sim = taken
+                # Noted under the lock, and only if no other demonstration was loaded since the
+                # scene was taken: a load clears the file's scene (control.py), and an older
+                # scene noted after that would be resumed with the new demonstration. Written
+                # after the lock: a write (~1–2 ms) must not hold up the queryables.
+                with self.lock:
+                    if self.core.simulation is sim:
+                        if scene is not None:
+                            self.memory.applied(scene, write=False)
+                        else:
+                            self.memory.refused(refused, write=False)
+            self.memory.flush()
         except Exception as exc:  # a bug: the answers go on; the next turn writes again
             self._throttle.warn("state", one_line(f"engine state not written: {exc}"))
             log.debug("engine state not written", exc_info=True)

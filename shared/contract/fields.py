@@ -22,7 +22,7 @@ from shared.conventions import (
     first_off_unit,
     normalised,
     quaternion_norms,
-    valid_quaternion_norm,
+    unit_pose,
 )
 from shared.errors import PbdError
 
@@ -192,12 +192,9 @@ def poses(value: Any, path: str, rows: bool) -> Array:
     angles…).
     """
     arr = array(value, path, (None, 7) if rows else (7,))
-    if not rows and (norm := valid_quaternion_norm(arr)) is not None:
-        if abs(norm - 1.0) > QUAT_EXACT_TOLERANCE:  # as normalised() does it, in a new array
-            arr = arr.copy()
-            arr[3:] /= norm
-            arr.flags.writeable = False
-        return arr
+    if not rows and (checked := unit_pose(arr)) is not None:
+        checked.flags.writeable = False  # arr itself, or its normalised copy
+        return checked
     norms = quaternion_norms(arr)
     first = first_off_unit(norms)
     if first is not None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import statistics
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +90,11 @@ def test_every_service_killed_several_times_comes_back(up: Up) -> None:
     assert all(t <= HUB_CLIENTS_BACK_S for t in back["hub"]), back
 
 
+def _reached(at: float) -> Callable[[], bool]:
+    """Whether the monotonic clock has passed ``at`` [s] (a condition for wait_until)."""
+    return lambda: time.monotonic() >= at
+
+
 def _flood(session: zenoh.Session, stop: threading.Event, sent: list[int]) -> None:
     """Publish a moving cup at FLOOD_HZ until ``stop``, paced on the clock."""
     demo = example()
@@ -131,7 +136,7 @@ def test_a_1khz_scene_flood_for_60_s_leaves_memory_and_recording_bounded(up: Up)
         try:
             for mark in np.arange(WARM_S, FLOOD_S + 0.5, 5.0):
                 at = start + float(mark)
-                time.sleep(max(0.0, at - time.monotonic()))  # a sampling clock, not a condition
+                wait_until(_reached(at), at - time.monotonic() + 1.0, "the next sample")
                 rss.append((float(mark), engine.memory_info().rss))
         finally:
             stop.set()

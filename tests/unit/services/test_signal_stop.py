@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import linecache
 import signal
+import sys
 import threading
 import time
 from collections.abc import Iterator
@@ -27,9 +29,22 @@ def test_a_signal_delivered_to_another_thread_stops_the_main_threads_wait(sig: i
     assert threading.current_thread() is threading.main_thread()
     stop = stop_on_signals()
 
+    main = threading.main_thread().ident
+    assert main is not None
+
     def send_to_myself() -> None:
-        time.sleep(0.1)  # the main thread is inside wait() by then
-        signal.pthread_kill(threading.get_ident(), sig)  # this thread, not the main one
+        # Once the main thread is blocked inside the event's wait (a signal sent before would
+        # be handled at its next bytecode, and prove nothing), to this thread, not the main one.
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            frame = sys._current_frames().get(main)
+            line = (
+                "" if frame is None else linecache.getline(frame.f_code.co_filename, frame.f_lineno)
+            )
+            if ".acquire(" in line:  # threading's Condition.wait, in its blocking lock call
+                break
+            threading.Event().wait(0.001)
+        signal.pthread_kill(threading.get_ident(), sig)
 
     sender = threading.Thread(target=send_to_myself)
     started = time.monotonic()
