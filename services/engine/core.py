@@ -162,6 +162,8 @@ class EngineCore:
         if outside is not None:
             raise InvalidDemonstration(outside)
         sim = ParticleSimulation(demonstration_from_msg(demo), self.params)
+        if self.mode == "solve" and sim.kernel is not None:
+            sim.kernel.solve_work()  # made now, not on the first scene's way to its answer
         self._loaded = _Loaded(demo, sim, spans=linked_spans(sim))
         self.revision += 1
 

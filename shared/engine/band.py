@@ -120,6 +120,23 @@ def cholesky_factor(m: Array, b: int, shift: float, chol: Array) -> bool:
     ``chol`` (N, b + 1) receives L with L[r, c] at ``chol[r, c − r + b]``, c ≤ r. False when the
     matrix is not positive definite (a pivot ≤ 0 or not finite): the test of a minimum.
     """
+    if b == 1:
+        return cholesky_factor_tridiagonal(m, shift, chol)
+    return cholesky_factor_banded(m, b, shift, chol)
+
+
+@_jit
+def cholesky_solve(chol: Array, b: int, rhs: Array) -> None:
+    """Solve ``L·Lᵀ·x = rhs`` in place (rhs (N, k)) with the factor of :func:`cholesky_factor`."""
+    if b == 1:
+        cholesky_solve_tridiagonal(chol, rhs)
+    else:
+        cholesky_solve_banded(chol, b, rhs)
+
+
+@_jit
+def cholesky_factor_banded(m: Array, b: int, shift: float, chol: Array) -> bool:
+    """:func:`cholesky_factor` for any half-bandwidth ``b``."""
     n = m.shape[0]
     for j in range(n):
         for i in range(j, min(j + b, n - 1) + 1):
@@ -139,8 +156,8 @@ def cholesky_factor(m: Array, b: int, shift: float, chol: Array) -> bool:
 
 
 @_jit
-def cholesky_solve(chol: Array, b: int, rhs: Array) -> None:
-    """Solve ``L·Lᵀ·x = rhs`` in place (rhs (N, k)) with the factor of :func:`cholesky_factor`.
+def cholesky_solve_banded(chol: Array, b: int, rhs: Array) -> None:
+    """:func:`cholesky_solve` for any half-bandwidth ``b``.
 
     The right-hand sides advance together, and each row multiplies by the reciprocal of its
     pivot: a division (~15 cycles) would sit in the substitution's chain from row to row, the
@@ -160,6 +177,48 @@ def cholesky_solve(chol: Array, b: int, rhs: Array) -> None:
             s = rhs[i, j]
             for r in range(i + 1, min(i + b, n - 1) + 1):
                 s -= chol[r, i - r + b] * rhs[r, j]
+            rhs[i, j] = _flushed(s * scale)
+
+
+@_jit
+def cholesky_factor_tridiagonal(m: Array, shift: float, chol: Array) -> bool:
+    """:func:`cholesky_factor` for b = 1 (the position system of successor links), the same
+    operations in the same order as :func:`cholesky_factor_banded`, to the bit, without its
+    index arithmetic and inner loops of one or no iteration."""
+    n = m.shape[0]
+    below = 0.0  # L[j, j − 1]
+    for j in range(n):
+        s = 0.5 * (m[j, 1] + m[j, 1]) + shift
+        if j > 0:
+            s -= below * below
+        if not s > 0.0 or not np.isfinite(s):
+            return False
+        pivot = np.sqrt(s)
+        chol[j, 1] = pivot
+        if j + 1 < n:
+            below = _flushed(0.5 * (m[j + 1, 0] + m[j, 2]) / pivot)
+            chol[j + 1, 0] = below
+    return True
+
+
+@_jit
+def cholesky_solve_tridiagonal(chol: Array, rhs: Array) -> None:
+    """:func:`cholesky_solve` for b = 1, to the bit."""
+    n = chol.shape[0]
+    cols = rhs.shape[1]
+    for i in range(n):
+        scale = 1.0 / chol[i, 1]
+        for j in range(cols):
+            s = rhs[i, j]
+            if i > 0:
+                s -= chol[i, 0] * rhs[i - 1, j]
+            rhs[i, j] = _flushed(s * scale)
+    for i in range(n - 1, -1, -1):
+        scale = 1.0 / chol[i, 1]
+        for j in range(cols):
+            s = rhs[i, j]
+            if i + 1 < n:
+                s -= chol[i + 1, 0] * rhs[i + 1, j]
             rhs[i, j] = _flushed(s * scale)
 
 

@@ -564,6 +564,8 @@ def solve_equilibrium(
     # pentadiagonal position system) are solved by this module's reference implementation.
     compiled = sim.params.k_bend == 0.0 and sim.kernel is not None
     kernel = sim.kernel if compiled and solve_fast.available() else None
+    # So is the simulation's workspace, made at its first solve and kept (.solve_work).
+    work = kernel.solve_work() if kernel is not None else None
     t0 = time.perf_counter()
     if kernel is not None:
         # Compiled end to end (:mod:`.solve_fast`): the same iterations in one call.
@@ -574,6 +576,7 @@ def solve_equilibrium(
             sim.state.q,
             max_iterations,
             tol,
+            work,
         )
         largest = max(found.max_force, found.max_torque)
         norms = (largest, found.norm_force, found.norm_torque)

@@ -69,6 +69,7 @@ from shared.jit import warmed_up
 from .links import SUCCESSOR, Links
 from .params import EngineParams
 from .potentials import Obstacles
+from .solve_work import SolveWork, link_reach_of
 
 Array = NDArray[np.float64]
 
@@ -702,13 +703,15 @@ def scene_arrays(slots: Array, obstacles: Obstacles) -> SceneArrays:
 class FastKernel:
     """The compiled step for one demonstration's links and parameters (III-B, III-D).
 
-    Holds the constant :class:`LinkModel` and one :class:`Scratch`; the scene's arrays are
-    made again only when the simulation hands over other slots or obstacles.
+    Holds the constant :class:`LinkModel`, one :class:`Scratch` and, from the first direct
+    solve on, that solve's working arrays (:meth:`solve_work`); the scene's arrays are made again
+    only when the simulation hands over other slots or obstacles.
     """
 
     def __init__(self, links: Links, params: EngineParams) -> None:
         self.model = link_model(links, params)
         self.scratch = Scratch.blocks(links.n)
+        self._solve_work: SolveWork | None = None
         # The plain tuple handed to the entry points (see there), made once.
         self._model = tuple(self.model)
         self._scene_of: tuple[Array, Obstacles, tuple[Any, ...]] | None = None
@@ -720,6 +723,16 @@ class FastKernel:
         if known is None or known[0] is not slots or known[1] is not obstacles:
             known = self._scene_of = (slots, obstacles, tuple(scene_arrays(slots, obstacles)))
         return known[2]
+
+    def solve_work(self) -> SolveWork:
+        """The direct solve's working arrays for this demonstration's links (:mod:`.solve_work`),
+        made at the first call and kept (~0.7 MB at n = 1,000, ~70 MB at n = 100,000)."""
+        if self._solve_work is None:
+            model = self.model
+            n = model.row_ptr.size - 1
+            reach = link_reach_of(model.row_ptr, model.row_link, model.source, n)
+            self._solve_work = SolveWork.empty(n, int(reach))
+        return self._solve_work
 
     def forces(self, p: Array, q: Array, slots: Array, obstacles: Obstacles) -> Wrench:
         """Conservative force and torque (n, 3) at (p, q), as ``ParticleSimulation.forces``."""

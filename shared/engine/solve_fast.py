@@ -60,6 +60,9 @@ from .fast import (
 from .links import build_links
 from .params import EngineParams
 from .potentials import Obstacles
+from .solve_work import SolveWork, fits, link_reach_of
+
+__all__ = ["Solution", "SolveWork", "available", "link_reach", "solve"]
 
 Array = NDArray[np.float64]
 
@@ -114,14 +117,62 @@ def _dot(a: Array, b: Array) -> float:
 
 
 @_jit
-def _rotation_errors(model: LinkModel, slots: Array, q: Array, r: Array) -> None:
-    """``r[l] = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` (L, 3) [rad] of every link, on the shortest arc."""
-    n = q.shape[0]
-    source, offset = model.source, model.offset
+def _inv_jacobian_right_coefficients(x: float, y: float, z: float) -> tuple[float, float]:
+    """``(c, 1 − c·θ²)`` of ``J_r⁻¹(r) = (1 − c·θ²)·I + ½[r]× + c·r·rᵀ`` at the rotation vector
+    r = (x, y, z) [rad]: ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``, its series
+    ``1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600`` below 0.03 rad, where the first dropped term is
+    below 10⁻¹⁹ relative (most links near a rest state: no cos or sin, which cost more than
+    the rest of the link)."""
+    theta2 = (x * x + y * y) + z * z
+    if theta2 < _SERIES_MAX * _SERIES_MAX:
+        c = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
+    else:
+        theta = np.sqrt(theta2)
+        c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
+    return c, 1.0 - c * theta2
+
+
+@_jit
+def _rotation_state(
+    model: LinkModel, slots: Array, q: Array, tau: Array, blocks: Array
+) -> tuple[float, float, float]:
+    """The rotation phase's one pass over the links at orientations ``q`` (n, 4): the torques
+    ``τ_i = Σ_l g_rot,l·r_l`` over receiver i's links into ``tau`` (n, 3) [N·m], −∂τ/∂δ
+    (3n × 3n) into block band storage ``blocks`` (:mod:`.band`). Returns Σ|τ|², the largest
+    |M_ii| and the largest |M_rc − M_cr| within a diagonal block.
+
+    ``r_l = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` is the link's rotation error. A link l with receiver i
+    adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source j, ``−g·J_r⁻¹(r_l)ᵀ`` to
+    block (i, j) (III-B's torque differentiated on the manifold). One pass rather than one for
+    the errors and one for the Jacobian: each link's error is used where it is computed, and
+    the Jacobian at an accepted step is the next Newton step's, or the minimum test's at the
+    rest state (measured in docs/performance.md).
+
+    A diagonal block's antisymmetric part is ½[τ_i]× (the links' ½[r]× terms summed): away
+    from rest the Jacobian is not symmetric, and the asymmetry returned says so without
+    :func:`.band.block_is_symmetric` scanning the blocks (:func:`_newton_step`).
+    """
+    n, width = blocks.shape[0], blocks.shape[1]
+    reach = width // 2
+    source, offset, gain_rot = model.source, model.offset, model.gain_rot
+    total = 0.0
+    largest = 0.0
+    asymmetry = 0.0
     for i in range(n):
+        row = blocks[i]
+        for b in range(width):
+            for a in range(3):
+                for e in range(3):
+                    row[b, a, e] = 0.0
+        diagonal = row[reach]
         cx, cy, cz, cw = -q[i, 0], -q[i, 1], -q[i, 2], q[i, 3]
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
         for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
             link = model.row_link[jj]
+            # r_l written out here: numba did not inline a helper returning its three
+            # components, and the calls made the phase 1.6× as slow.
             j = source[link]
             if j < n:
                 ax, ay, az, aw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
@@ -139,74 +190,48 @@ def _rotation_errors(model: LinkModel, slots: Array, q: Array, r: Array) -> None
             if dw < 0.0:
                 dx, dy, dz, dw = -dx, -dy, -dz, -dw
             scale = _log_scale(np.sqrt((dx * dx + dy * dy) + dz * dz), dw)
-            r[link, 0] = dx * scale
-            r[link, 1] = dy * scale
-            r[link, 2] = dz * scale
-
-
-@_jit
-def _torque(model: LinkModel, r: Array, tau: Array) -> float:
-    """``τ_i = Σ_l g_rot,l·r_l`` over receiver i's links (n, 3) [N·m]; returns Σ|τ|²."""
-    total = 0.0
-    for i in range(tau.shape[0]):
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
-            link = model.row_link[jj]
-            g = model.gain_rot[link]
-            tx += g * r[link, 0]
-            ty += g * r[link, 1]
-            tz += g * r[link, 2]
+            rx, ry, rz = dx * scale, dy * scale, dz * scale
+            g = gain_rot[link]
+            tx += g * rx
+            ty += g * ry
+            tz += g * rz
+            # g·J_r⁻¹(r) entry by entry, in scalars: through a 3×3 scratch array every store
+            # would make LLVM reload what it cannot prove the store left alone.
+            c, d = _inv_jacobian_right_coefficients(rx, ry, rz)
+            hx, hy, hz = 0.5 * rx, 0.5 * ry, 0.5 * rz
+            j00, j01, j02 = g * (d + c * rx * rx), g * (c * rx * ry - hz), g * (c * rx * rz + hy)
+            j10, j11, j12 = g * (c * ry * rx + hz), g * (d + c * ry * ry), g * (c * ry * rz - hx)
+            j20, j21, j22 = g * (c * rz * rx - hy), g * (c * rz * ry + hx), g * (d + c * rz * rz)
+            diagonal[0, 0] += j00
+            diagonal[0, 1] += j01
+            diagonal[0, 2] += j02
+            diagonal[1, 0] += j10
+            diagonal[1, 1] += j11
+            diagonal[1, 2] += j12
+            diagonal[2, 0] += j20
+            diagonal[2, 1] += j21
+            diagonal[2, 2] += j22
+            if j < n:
+                off = row[j - i + reach]  # −g·J_r⁻¹(r)ᵀ
+                off[0, 0] -= j00
+                off[0, 1] -= j10
+                off[0, 2] -= j20
+                off[1, 0] -= j01
+                off[1, 1] -= j11
+                off[1, 2] -= j21
+                off[2, 0] -= j02
+                off[2, 1] -= j12
+                off[2, 2] -= j22
         tau[i, 0], tau[i, 1], tau[i, 2] = tx, ty, tz
         total += (tx * tx + ty * ty) + tz * tz
-    return total
-
-
-@_jit
-def _inv_jacobian_right(x: float, y: float, z: float, out: Array) -> None:
-    """``out = J_r⁻¹(r)`` (3×3) of SO(3) at the rotation vector r = (x, y, z) [rad]:
-    ``(1 − c·θ²)·I + ½[r]× + c·r·rᵀ``, ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``, its series
-    ``1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600`` below 0.03 rad, where the first dropped term is
-    below 10⁻¹⁹ relative (most links near a rest state: no cos or sin, which cost more than
-    the rest of the link)."""
-    theta2 = (x * x + y * y) + z * z
-    if theta2 < _SERIES_MAX * _SERIES_MAX:
-        c = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
-    else:
-        theta = np.sqrt(theta2)
-        c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-    d = 1.0 - c * theta2
-    out[0, 0], out[0, 1], out[0, 2] = d + c * x * x, c * x * y - 0.5 * z, c * x * z + 0.5 * y
-    out[1, 0], out[1, 1], out[1, 2] = c * y * x + 0.5 * z, d + c * y * y, c * y * z - 0.5 * x
-    out[2, 0], out[2, 1], out[2, 2] = c * z * x - 0.5 * y, c * z * y + 0.5 * x, d + c * z * z
-
-
-@_jit
-def _rotation_jacobian(model: LinkModel, r: Array, blocks: Array) -> None:
-    """−∂τ/∂δ (3n × 3n) at link errors ``r`` into block band storage ``blocks`` (:mod:`.band`).
-
-    A link l with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source
-    j, ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j) (III-B's torque differentiated on the manifold).
-    """
-    n, reach = blocks.shape[0], blocks.shape[1] // 2
-    blocks[:] = 0.0
-    jac = np.empty((3, 3))
-    for i in range(n):
-        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
-            link = model.row_link[jj]
-            _inv_jacobian_right(r[link, 0], r[link, 1], r[link, 2], jac)
-            g = model.gain_rot[link]
-            j = model.source[link]
-            diagonal = blocks[i, reach]
-            for a in range(3):
-                for e in range(3):
-                    diagonal[a, e] += g * jac[a, e]
-            if j < n:
-                off = blocks[i, j - i + reach]
-                for a in range(3):
-                    for e in range(3):
-                        off[a, e] -= g * jac[e, a]
+        largest = max(largest, abs(diagonal[0, 0]), abs(diagonal[1, 1]), abs(diagonal[2, 2]))
+        asymmetry = max(
+            asymmetry,
+            abs(diagonal[0, 1] - diagonal[1, 0]),
+            abs(diagonal[0, 2] - diagonal[2, 0]),
+            abs(diagonal[1, 2] - diagonal[2, 1]),
+        )
+    return total, largest, asymmetry
 
 
 @_jit
@@ -218,11 +243,22 @@ def _minimum(blocks: Array, chol: Array) -> bool:
 
 
 @_jit
-def _newton_step(blocks: Array, rhs: Array, inverses: Array, chol: Array) -> bool:
+def _newton_step(
+    blocks: Array, rhs: Array, inverses: Array, chol: Array, largest: float, asymmetry: float
+) -> bool:
     """Solve the block band system ``blocks·x = rhs`` (rhs (n, 3)) in place: Cholesky when it is
     symmetric and positive definite (half the work), else block LU; False when that needs
-    pivoting between samples or the matrix is singular (``blocks`` is then overwritten)."""
-    if block_is_symmetric(blocks, _SYMMETRIC_RTOL) and block_cholesky_factor(blocks, 0.0, chol):
+    pivoting between samples or the matrix is singular (``blocks`` is then overwritten).
+
+    ``largest`` and ``asymmetry`` are :func:`_rotation_state`'s: a diagonal block asymmetric
+    beyond :func:`.band.block_is_symmetric`'s limit decides its answer (False) without its scan
+    (22 µs at n = 1,000, on every step away from rest)."""
+    symmetric_diagonal = asymmetry <= _SYMMETRIC_RTOL * max(largest, 1.0)
+    if (
+        symmetric_diagonal
+        and block_is_symmetric(blocks, _SYMMETRIC_RTOL)
+        and block_cholesky_factor(blocks, 0.0, chol)
+    ):
         block_cholesky_solve(chol, rhs)
         return True
     if not block_lu_factor(blocks, inverses):
@@ -272,41 +308,33 @@ def _solve_rotations(
     model: LinkModel,
     slots: Array,
     q: Array,
-    reach: int,
     max_iterations: int,
     tol: float,
+    work: SolveWork,
     torque: Array,
 ) -> tuple[int, bool]:
     """Newton's method on τ(q) = 0, ``q`` (n, 4) updated in place and the torques there written
     to ``torque`` (n, 3) [N·m]; returns the iterations and
     whether the result is a minimum of U with every torque below ``tol``."""
-    n = q.shape[0]
-    links = model.source.shape[0]
-    blocks = np.empty((n, 2 * reach + 1, 3, 3))
-    inverses = np.empty((n, 3, 3))
-    chol = np.empty((n, reach + 1, 3, 3))
-    r, r_new = np.empty((links, 3)), np.empty((links, 3))
-    tau, tau_new = np.empty((n, 3)), np.empty((n, 3))
-    delta = np.empty((n, 3))
-    q_new = np.empty_like(q)
-    _rotation_errors(model, slots, q, r)
-    merit = _torque(model, r, tau)
+    blocks, inverses, chol, q_new = work.blocks, work.inverses, work.chol, work.q_new
+    tau, tau_new, delta = work.vectors[0], work.vectors[1], work.vectors[2]
+    merit, largest, asymmetry = _rotation_state(model, slots, q, tau, blocks)
     iterations = 0
     while _max_row_norm(tau) > tol and iterations < max_iterations:
         iterations += 1
-        _rotation_jacobian(model, r, blocks)
         _copy(delta, tau)
-        if not _newton_step(blocks, delta, inverses, chol):
-            _rotation_jacobian(model, r, blocks)
+        if not _newton_step(blocks, delta, inverses, chol, largest, asymmetry):
+            _rotation_state(model, slots, q, tau_new, blocks)  # the LU overwrote it
             _copy(delta, tau)
             if not _pivoted_step(blocks, delta):
                 break  # singular: nothing holds some rotation, and it is not at rest either
+        # The step is solved: each trial writes its Jacobian over the factors, and the
+        # accepted one's is the next step's (or the minimum test's).
         alpha = 1.0
         accepted = False
         for _ in range(_MAX_HALVINGS):
             _turn(q, delta, alpha, q_new)
-            _rotation_errors(model, slots, q_new, r_new)
-            merit_new = _torque(model, r_new, tau_new)
+            merit_new, largest, asymmetry = _rotation_state(model, slots, q_new, tau_new, blocks)
             if merit_new <= (1.0 - 2.0 * _ARMIJO * alpha) * merit:
                 accepted = True
                 break
@@ -314,30 +342,31 @@ def _solve_rotations(
         if not accepted:
             break  # no decrease along the Newton direction: a rounding floor or a bad start
         _copy(q, q_new)
-        r, r_new = r_new, r
         tau, tau_new = tau_new, tau
         merit = merit_new
     _copy(torque, tau)
     if _max_row_norm(tau) > tol:
         return iterations, False
-    _rotation_jacobian(model, r, blocks)
-    return iterations, _minimum(blocks, chol)
+    return iterations, _minimum(blocks, chol)  # the Jacobian at the rest state
 
 
 # -- positions ---------------------------------------------------------------------------------
 
 
 @_jit
-def _position_system(model: LinkModel, slots: Array, q: Array, reach: int) -> tuple[Array, Array]:
-    """The link forces ``F = rhs − A·p`` as A in band storage (n × n, half-bandwidth
-    ``reach``, the same for x, y, z) and rhs (n, 3) [N], for fixed orientations ``q``.
+def _position_system(
+    model: LinkModel, slots: Array, q: Array, reach: int, a: Array, rhs: Array
+) -> None:
+    """The link forces ``F = rhs − A·p`` as A into band storage ``a`` (n × n, half-bandwidth
+    ``reach``, the same for x, y, z) and rhs into ``rhs`` (n, 3) [N], for fixed orientations
+    ``q``.
 
     A link l of receiver i with gain g adds g to A_ii, −g to A_ij for a particle source j, and
     ``g·(p_src + R_src·d_off)`` to rhs_i with p_src = 0 for a particle (its p is in A).
     """
     n = q.shape[0]
-    a = np.zeros((n, storage_width(reach)))
-    rhs = np.zeros((n, 3))
+    a[:] = 0.0
+    rhs[:] = 0.0
     source, offset = model.source, model.offset
     for i in range(n):
         for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
@@ -359,7 +388,6 @@ def _position_system(model: LinkModel, slots: Array, q: Array, reach: int) -> tu
             rhs[i, 0] += g * (px + (vx + uw * t1) + (uy * t3 - uz * t2))
             rhs[i, 1] += g * (py + (vy + uw * t2) + (uz * t1 - ux * t3))
             rhs[i, 2] += g * (pz + (vz + uw * t3) + (ux * t2 - uy * t1))
-    return a, rhs
 
 
 @_jit
@@ -399,6 +427,26 @@ def _obstacle_energy(model: LinkModel, scene: SceneArrays, p: Array) -> float:
                     phi = phi + ratio - 1.0
                 total += k * phi
     return total
+
+
+@_jit
+def _obstacles_act(model: LinkModel, scene: SceneArrays, p: Array) -> bool:
+    """Whether an obstacle acts on a sample at positions ``p`` (the pairs
+    :func:`_position_jacobian` adds): the Newton system is then 3n × 3n instead of one n × n
+    matrix for x, y and z. A scan that stops at the first acting pair, rather than building the
+    block matrix to find out (14 µs at n = 1,000, twice a solve)."""
+    k = model.k_collision
+    obs = scene.obs_pos
+    if obs.shape[0] == 0 or k == 0.0:
+        return False
+    for i in range(p.shape[0]):
+        for o in range(obs.shape[0]):
+            dx, dy, dz = p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2]
+            d2 = max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2)
+            cutoff = 2.0 * scene.obs_radius[o]
+            if scene.candidate[i, o] and d2 < cutoff * cutoff:
+                return True
+    return False
 
 
 @_jit
@@ -492,20 +540,18 @@ def _solve_positions(
     reach: int,
     max_iterations: int,
     tol: float,
+    work: SolveWork,
     force_out: Array,
 ) -> tuple[int, bool]:
     """Minimise Φ(p) = ½pᵀAp − rhsᵀp + Σφ_c(p) for fixed ``q``: Newton on F = −∇Φ = 0 with an
     Armijo line search on Φ (:func:`.equilibrium._solve_positions`); ``p`` (n, 3) updated in
     place and the net forces there written to ``force_out`` (n, 3) [N]. Returns the iterations
     and whether the result is a minimum with |F| ≤ ``tol``."""
-    n = p.shape[0]
-    a, rhs = _position_system(model, scene.slots, q, reach)
-    blocks = np.empty((n, 2 * reach + 1, 3, 3))
-    chol = np.empty((n, reach + 1, 3, 3))
-    chol_a = np.empty((n, reach + 1))
-    f_links, force = np.empty((n, 3)), np.empty((n, 3))
-    f_links_new, force_new = np.empty((n, 3)), np.empty((n, 3))
-    step, a_step, p_new = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    a, blocks, chol, chol_a = work.band, work.blocks, work.chol, work.chol_band
+    v = work.vectors
+    rhs, f_links, force, f_links_new = v[0], v[1], v[2], v[3]
+    force_new, step, a_step, p_new = v[4], v[5], v[6], v[7]
+    _position_system(model, scene.slots, q, reach, a, rhs)
     _band_times(a, reach, p, f_links)
     _subtract_from(rhs, f_links)
     _copy(force, f_links)
@@ -515,16 +561,18 @@ def _solve_positions(
     while _max_row_norm(force) > tol and iterations < max_iterations:
         iterations += 1
         _copy(step, force)
-        if not _position_jacobian(model, scene, p, a, False, blocks):
+        if not _obstacles_act(model, scene, p):
             # Links only: A is the same n × n band matrix for x, y and z.
             solved, definite = _shifted_solve(a, reach, step, chol_a)
-        elif block_cholesky_factor(blocks, 0.0, chol):
-            block_cholesky_solve(chol, step)
-            solved, definite = True, True
         else:
-            # Indefinite (a sample on an obstacle's flank): the convexified Hessian instead.
-            _position_jacobian(model, scene, p, a, True, blocks)
-            solved, definite = _shifted_block_solve(blocks, step, chol), False
+            _position_jacobian(model, scene, p, a, False, blocks)
+            if block_cholesky_factor(blocks, 0.0, chol):
+                block_cholesky_solve(chol, step)
+                solved, definite = True, True
+            else:
+                # Indefinite (a sample on an obstacle's flank): the convexified Hessian instead.
+                _position_jacobian(model, scene, p, a, True, blocks)
+                solved, definite = _shifted_block_solve(blocks, step, chol), False
         if not solved:
             break
         _band_times(a, reach, step, a_step)
@@ -565,25 +613,13 @@ def _solve_positions(
         return iterations, False
     # Links alone are positive definite whenever a reference holds the chain; only an
     # obstacle's negative sideways stiffness can make the rest state a saddle.
-    if not _position_jacobian(model, scene, p, a, False, blocks):
+    if not _obstacles_act(model, scene, p):
         return iterations, True
+    _position_jacobian(model, scene, p, a, False, blocks)
     return iterations, _minimum(blocks, chol)
 
 
 # -- entry point -------------------------------------------------------------------------------
-
-
-@_jit
-def _link_reach(model: LinkModel, n: int) -> int:
-    """How many samples along the chain the furthest link between particles reaches (≥ 1): the
-    block half-bandwidth of the Newton systems."""
-    reach = 1
-    for i in range(n):
-        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
-            j = model.source[model.row_link[jj]]
-            if j < n:
-                reach = max(reach, abs(j - i))
-    return reach
 
 
 @_jit
@@ -601,25 +637,28 @@ def _norms(x: Array) -> tuple[float, float]:
 @_jit
 def _solve(
     model: tuple[Any, ...], scene: tuple[Any, ...], p0: Array, q0: Array, max_iterations: int,
-    tol: float,
+    tol: float, work: tuple[Any, ...],
 ) -> tuple[Array, Array, Array, Array, tuple[int, int, bool, bool], tuple[float, float, float,
            float]]:  # fmt: skip
     """Both phases from poses (p0, q0), and the conservative forces at the rest state: see
     :class:`Solution`."""
     links = LinkModel(*model)
     arrays = SceneArrays(*scene)
+    scratch = SolveWork(*work)
     p, q = p0.copy(), q0.copy()
-    reach = _link_reach(links, p.shape[0])
     n = p.shape[0]
+    reach = link_reach_of(links.row_ptr, links.row_link, links.source, n)
+    if not fits(scratch, n, reach):
+        raise ValueError("the solve's working arrays do not fit its samples and links")
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
     # Each phase ends with its own residual at the rest state: the torques depend on q only,
     # and the forces are the links' (linear in p for that q) plus the obstacles', so these are
     # the forces the RK4 step would evaluate there, to rounding (a force evaluation less).
     rot_iterations, rot_ok = _solve_rotations(
-        links, arrays.slots, q, reach, max_iterations, tol, out.tau
+        links, arrays.slots, q, max_iterations, tol, scratch, out.tau
     )
     pos_iterations, pos_ok = _solve_positions(
-        links, arrays, p, q, reach, max_iterations, tol, out.F
+        links, arrays, p, q, reach, max_iterations, tol, scratch, out.F
     )
     max_force, norm_force = _norms(out.F)
     max_torque, norm_torque = _norms(out.tau)
@@ -651,10 +690,19 @@ class Solution(NamedTuple):
 
 
 def solve(
-    model: LinkModel, scene: tuple[Any, ...], p: Array, q: Array, max_iterations: int, tol: float
+    model: LinkModel,
+    scene: tuple[Any, ...],
+    p: Array,
+    q: Array,
+    max_iterations: int,
+    tol: float,
+    work: SolveWork | None = None,
 ) -> Solution:
     """The equilibrium from poses ``p`` (n, 3), ``q`` (n, 4) in one compiled call (``scene`` a
-    plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it)."""
+    plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it), in the
+    working arrays ``work`` (:meth:`.fast.FastKernel.solve_work`; None: new ones)."""
+    if work is None:
+        work = SolveWork.empty(p.shape[0], link_reach(model))
     p_rest, q_rest, F, tau, phases, norms = _solve(
         tuple(model),
         scene,
@@ -662,13 +710,14 @@ def solve(
         _kernel_array(q),
         int(max_iterations),
         float(tol),
+        tuple(work),
     )
     return Solution(p_rest, q_rest, F, tau, *phases, *norms)
 
 
 def link_reach(model: LinkModel) -> int:
     """How many samples along the chain the furthest link between particles reaches (≥ 1)."""
-    return int(_link_reach(model, model.row_ptr.size - 1))
+    return int(link_reach_of(model.row_ptr, model.row_link, model.source, model.row_ptr.size - 1))
 
 
 @functools.cache

@@ -3,9 +3,10 @@
 
 The first run on a machine compiles them (~12 s of CPU on the 2-core development machine); every
 later process loads them from the cache. ``make`` runs this before ``up``, ``unit`` and ``test``
-whenever a kernel module (fast.py, band.py, solve_fast.py, edge_kernel.py) changed, so that
-``make up`` compiles nothing while its services start. Where numba is unusable the engine keeps
-its numpy step (perception its numpy edge fit), and this says so; it exits 0 either way.
+whenever a kernel module (fast.py, band.py, solve_fast.py, solve_work.py, edge_kernel.py)
+changed, so that ``make up`` compiles nothing while its services start. Where numba is
+unusable the engine keeps its numpy step (perception its numpy edge fit), and this says so; it
+exits 0 either way.
 """
 
 from __future__ import annotations
@@ -23,7 +24,11 @@ from .simulation import prepare_kernels
 #: Each kernel module and the kernel modules whose functions it compiles into its own: numba keys
 #: a cache entry by the stamp of its own file only, so a caller's entry would outlive an edit of
 #: its callee's file (the old callee stays inlined in it).
-CALLEES = {"band": ("fast",), "solve_fast": ("fast", "band")}
+CALLEES = {
+    "band": ("fast",),
+    "solve_work": ("band",),
+    "solve_fast": ("fast", "band", "solve_work"),
+}
 
 
 def _cache_dir(module: ModuleType) -> Path | None:
@@ -38,9 +43,14 @@ def _cache_dir(module: ModuleType) -> Path | None:
 def drop_stale_caches() -> list[Path]:
     """Delete the cache entries of a kernel module older than a file it calls into (see
     :data:`CALLEES`), so that the next load compiles them again; returns what was deleted."""
-    from . import band, fast, solve_fast
+    from . import band, fast, solve_fast, solve_work
 
-    modules: dict[str, ModuleType] = {"fast": fast, "band": band, "solve_fast": solve_fast}
+    modules: dict[str, ModuleType] = {
+        "fast": fast,
+        "band": band,
+        "solve_work": solve_work,
+        "solve_fast": solve_fast,
+    }
     removed: list[Path] = []
     for name, callees in CALLEES.items():
         folder = _cache_dir(modules[name])

@@ -152,3 +152,34 @@ def test_the_tridiagonal_block_lu_is_the_banded_one_to_the_bit(seed: int) -> Non
     assert inv_banded.tobytes() == inv_tridiagonal.tobytes()
     singular = _blocks(np.eye(6) - np.diag([0, 1, 0, 0, 0, 0]), 1)
     assert not block_lu_factor_tridiagonal(singular, np.empty((2, 3, 3)))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_tridiagonal_cholesky_is_the_banded_one_to_the_bit(seed: int) -> None:
+    # b = 1 (the position system of successor links) written out: the same operations in the
+    # same order as the general band loops.
+    from shared.engine.band import (
+        cholesky_factor_banded,
+        cholesky_factor_tridiagonal,
+        cholesky_solve_banded,
+        cholesky_solve_tridiagonal,
+    )
+
+    rng = np.random.default_rng(70 + seed)
+    dense = _random_band(50, 1, rng)
+    dense = dense + dense.T + 10.0 * np.eye(50)
+    dense[7, 6] *= 1e-110  # a factor entry below the flushing threshold: flushed alike
+    m = _band(dense, 1)
+    banded, tridiagonal = np.zeros((50, 2)), np.zeros((50, 2))  # L[0, −1] is never written
+    assert cholesky_factor_banded(m, 1, 0.25, banded)
+    assert cholesky_factor_tridiagonal(m, 0.25, tridiagonal)
+    assert banded.tobytes() == tridiagonal.tobytes()
+    rhs = rng.normal(size=(50, 3))
+    x_banded, x_tridiagonal = rhs.copy(), rhs.copy()
+    cholesky_solve_banded(banded, 1, x_banded)
+    cholesky_solve_tridiagonal(tridiagonal, x_tridiagonal)
+    assert x_banded.tobytes() == x_tridiagonal.tobytes()
+    symmetric = 0.5 * (dense + dense.T) + 0.25 * np.eye(50)  # what the factor factors
+    np.testing.assert_allclose(x_banded, np.linalg.solve(symmetric, rhs), rtol=1e-9)
+    indefinite = _band(dense - 30.0 * np.eye(50), 1)
+    assert not cholesky_factor_tridiagonal(indefinite, 0.0, tridiagonal)

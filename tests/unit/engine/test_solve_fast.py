@@ -81,3 +81,38 @@ def test_links_that_reach_further_widen_the_band(monkeypatch: pytest.MonkeyPatch
     assert simulated.run()
     assert np.max(np.abs(solved.state.p - simulated.state.p)) <= 1e-6
     assert np.max(quat_angle(solved.state.q, simulated.state.q)) <= 1e-6
+
+
+def test_a_kept_workspace_solves_as_fresh_arrays_do() -> None:
+    # The kernel keeps the solve's working arrays between solves (shared/engine/solve_work.py):
+    # what an earlier solve left in them must not reach a later one.
+    demo = pick_and_place(150)
+    sim = ParticleSimulation(demo)
+    assert sim.kernel is not None
+    kernel = sim.kernel
+    start_p, start_q = demo.poses[:, :3].copy(), demo.poses[:, 3:].copy()
+    solutions = []
+    for kind in ("moved+start", "obstacle", "moved+start"):
+        sim.set_scene(solver_scene(demo, kind))
+        scene = kernel.scene(sim.slot_poses, sim.obstacles)
+        work = kernel.solve_work()
+        kept = solve_fast.solve(kernel.model, scene, start_p, start_q, 50, 1e-10, work)
+        fresh = solve_fast.solve(kernel.model, scene, start_p, start_q, 50, 1e-10)
+        assert kept.rotation_ok and kept.position_ok
+        for got, want in zip(kept[:4], fresh[:4], strict=True):
+            assert got.tobytes() == want.tobytes()
+        solutions.append(kept)
+    assert kernel.solve_work() is kernel.solve_work()
+    assert solutions[0].p.tobytes() == solutions[2].p.tobytes()
+
+
+def test_a_workspace_of_another_size_is_refused() -> None:
+    demo = pick_and_place(40)
+    sim = ParticleSimulation(demo)
+    assert sim.kernel is not None
+    sim.set_scene(Scene.of_demonstration(demo))
+    scene = sim.kernel.scene(sim.slot_poses, sim.obstacles)
+    p, q = demo.poses[:, :3], demo.poses[:, 3:]
+    for wrong in (solve_fast.SolveWork.empty(39, 1), solve_fast.SolveWork.empty(40, 2)):
+        with pytest.raises(ValueError, match="working arrays do not fit"):
+            solve_fast.solve(sim.kernel.model, scene, p, q, 50, 1e-10, wrong)
