@@ -43,7 +43,7 @@ franka: $(FRANKA) ## Install the optional Franka group (.[franka] from requireme
 # The engine's compiled kernels, into numba's disk cache (shared/engine/__pycache__) whenever their
 # source changes: make up's engine then loads them in a second or two instead of compiling them.
 KERNELS := $(VENV)/.kernels
-$(KERNELS): $(STAMP) shared/jit.py shared/engine/fast.py shared/engine/band.py shared/engine/solve_fast.py shared/engine/solve_work.py shared/perception/edge_kernel.py
+$(KERNELS): $(STAMP) shared/jit.py shared/engine/fast.py shared/engine/band.py shared/engine/solve_fast.py shared/engine/solve_work.py shared/engine/near.py shared/perception/edge_kernel.py
 	$(BIN)/python -m shared.engine.warm
 	@touch $(KERNELS)
 

@@ -67,6 +67,7 @@ from shared.jit import jit as _jit
 from shared.jit import warmed_up
 
 from .links import SUCCESSOR, Links
+from .near import BLOCK, near_obstacles
 from .params import EngineParams
 from .potentials import Obstacles
 from .solve_work import SolveWork, link_reach_of
@@ -231,19 +232,23 @@ _SINCOS_SERIES_MAX = 0.03  # θ/2, first dropped terms (θ/2)¹⁰/10! and /11! 
 
 
 @_jit
-def _log_scale(s: float, w: float) -> float:
-    """``angle / s`` with ``angle = 2·atan2(s, w)``, for the vector part's norm ``s`` ≥ 0 and
-    ``w`` ≥ 0 of a unit quaternion (:func:`.pose.quat_log`); ``2/w`` below 1e-8 as there."""
-    if s <= _SMALL_ANGLE:
+def _log_scale(s2: float, w: float) -> float:
+    """``angle / s`` with ``angle = 2·atan2(s, w)``, for the squared norm ``s2 = s²`` of a unit
+    quaternion's vector part and its ``w`` ≥ 0 (:func:`.pose.quat_log`); ``2/w`` below
+    s = 1e-8 as there. From s² and with one division: the series branch, where nearly every link
+    is near a rest state, then needs neither the square root nor a second division, each ~15
+    cycles in every link's chain of dependent operations."""
+    if s2 <= _SMALL_ANGLE * _SMALL_ANGLE:
         return 2.0 / w
-    if s < _ATAN_SERIES_MAX * w:
-        x = s / w
-        x2 = x * x
+    if s2 < (_ATAN_SERIES_MAX * _ATAN_SERIES_MAX) * (w * w):
+        inv_w = 1.0 / w
+        x2 = s2 * (inv_w * inv_w)  # x = s/w
         # atan(x)/x = 1 − x²/3 + x⁴/5 − x⁶/7 + x⁸/9 − x¹⁰/11
         series = 1.0 - x2 * (
             1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0))))
         )
-        return 2.0 * series / w
+        return 2.0 * series * inv_w
+    s = np.sqrt(s2)
     return float((2.0 * np.arctan2(s, w)) / s)
 
 
@@ -323,8 +328,7 @@ def _link_forces(model: LinkModel, slots: Array, at: Poses, out: Wrench) -> None
             # log on the shortest arc: q and −q are one rotation, take w ≥ 0.
             if dw < 0.0:
                 dx, dy, dz, dw = -dx, -dy, -dz, -dw
-            s = np.sqrt((dx * dx + dy * dy) + dz * dz)
-            scale = _log_scale(s, dw)
+            scale = _log_scale((dx * dx + dy * dy) + dz * dz, dw)
             rx = dx * scale
             ry = dy * scale
             rz = dz * scale
@@ -350,37 +354,60 @@ def _link_forces(model: LinkModel, slots: Array, at: Poses, out: Wrench) -> None
 
 
 @_jit
-def _add_obstacle_forces(model: LinkModel, scene: SceneArrays, p: Array, F: Array) -> None:
-    """Add the repulsion of the obstacles acting on each sample now (III-B, III-C) to ``F``.
+def _add_obstacle_forces(
+    model: LinkModel, scene: SceneArrays, p: Array, F: Array
+) -> tuple[float, bool]:
+    """Add the repulsion of the obstacles acting on each sample now (III-B, III-C) to ``F``;
+    return their potential Σφ_c [J] and whether any acts (the direct solve's line search and
+    Newton system need both at the same positions; the step ignores them).
 
     Magnitude ``k/d`` (printed) or ``k·(1/d − 1/(2R))`` (shifted) while ``d < 2R``, as
     :func:`.potentials.obstacle_forces`; the per-sample sum is formed first, then added, as there.
+    ``φ_c = k·log(2R/d)``, plus ``k·(d/(2R) − 1)`` for the shifted law (both 0 at d = 2R). The
+    pairs are tested only for the obstacles near each run of samples (:mod:`.near`).
     """
     obs_pos, obs_radius, candidate = scene.obs_pos, scene.obs_radius, scene.candidate
     k_collision = model.k_collision
     m = obs_pos.shape[0]
     if m == 0 or k_collision == 0.0:
-        return
-    for i in range(p.shape[0]):
-        sx = 0.0
-        sy = 0.0
-        sz = 0.0
-        for o in range(m):
-            dx = p[i, 0] - obs_pos[o, 0]
-            dy = p[i, 1] - obs_pos[o, 1]
-            dz = p[i, 2] - obs_pos[o, 2]
-            d2 = max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2)
-            cutoff = 2.0 * obs_radius[o]
-            if candidate[i, o] and d2 < cutoff * cutoff:
-                scale = k_collision / d2
-                if model.shifted:
-                    scale = scale - k_collision / (np.sqrt(d2) * cutoff)
-                sx += dx * scale
-                sy += dy * scale
-                sz += dz * scale
-        F[i, 0] = F[i, 0] + sx
-        F[i, 1] = F[i, 1] + sy
-        F[i, 2] = F[i, 2] + sz
+        return 0.0, False
+    n = p.shape[0]
+    near = np.empty(m, dtype=np.bool_)
+    energy = 0.0
+    acting = False
+    for start in range(0, n, BLOCK):
+        stop = min(start + BLOCK, n)
+        if not near_obstacles(p, start, stop, obs_pos, obs_radius, near):
+            continue  # no obstacle acts on these samples: their sums would be 0
+        for i in range(start, stop):
+            sx = 0.0
+            sy = 0.0
+            sz = 0.0
+            for o in range(m):
+                if not near[o]:
+                    continue
+                dx = p[i, 0] - obs_pos[o, 0]
+                dy = p[i, 1] - obs_pos[o, 1]
+                dz = p[i, 2] - obs_pos[o, 2]
+                d2 = max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2)
+                cutoff = 2.0 * obs_radius[o]
+                if candidate[i, o] and d2 < cutoff * cutoff:
+                    acting = True
+                    d = np.sqrt(d2)
+                    ratio = d / cutoff
+                    phi = -np.log(ratio)
+                    scale = k_collision / d2
+                    if model.shifted:
+                        scale = scale - k_collision / (d * cutoff)
+                        phi = phi + ratio - 1.0
+                    energy += k_collision * phi
+                    sx += dx * scale
+                    sy += dy * scale
+                    sz += dz * scale
+            F[i, 0] = F[i, 0] + sx
+            F[i, 1] = F[i, 1] + sy
+            F[i, 2] = F[i, 2] + sz
+    return energy, acting
 
 
 @_jit
@@ -731,7 +758,7 @@ class FastKernel:
             model = self.model
             n = model.row_ptr.size - 1
             reach = link_reach_of(model.row_ptr, model.row_link, model.source, n)
-            self._solve_work = SolveWork.empty(n, int(reach))
+            self._solve_work = SolveWork.empty(n, int(reach), model.source.size)
         return self._solve_work
 
     def forces(self, p: Array, q: Array, slots: Array, obstacles: Obstacles) -> Wrench:

@@ -58,6 +58,7 @@ from .fast import (
     _log_scale,
 )
 from .links import build_links
+from .near import BLOCK, near_obstacles
 from .params import EngineParams
 from .potentials import Obstacles
 from .solve_work import SolveWork, fits, link_reach_of
@@ -133,20 +134,40 @@ def _inv_jacobian_right_coefficients(x: float, y: float, z: float) -> tuple[floa
 
 
 @_jit
+def _slot_link_rotations(model: LinkModel, slots: Array, n: int, link_q: Array) -> None:
+    """``link_q[l] = q_slot ⊗ q_off`` for every link l from a reference's slot: fixed while the
+    rotation phase turns the samples, so each pass of :func:`_rotation_state` reads it instead
+    of forming it (a quaternion product less per reference link; in a crowded scene two links
+    in three)."""
+    source, offset = model.source, model.offset
+    for link in range(source.shape[0]):
+        j = source[link]
+        if j < n:
+            continue
+        ax, ay, az, aw = slots[j - n, 3], slots[j - n, 4], slots[j - n, 5], slots[j - n, 6]
+        bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
+        link_q[link, 0] = aw * bx + ax * bw + ay * bz - az * by
+        link_q[link, 1] = aw * by - ax * bz + ay * bw + az * bx
+        link_q[link, 2] = aw * bz + ax * by - ay * bx + az * bw
+        link_q[link, 3] = aw * bw - ax * bx - ay * by - az * bz
+
+
+@_jit
 def _rotation_state(
-    model: LinkModel, slots: Array, q: Array, tau: Array, blocks: Array
+    model: LinkModel, link_q: Array, q: Array, tau: Array, blocks: Array
 ) -> tuple[float, float, float]:
     """The rotation phase's one pass over the links at orientations ``q`` (n, 4): the torques
     ``τ_i = Σ_l g_rot,l·r_l`` over receiver i's links into ``tau`` (n, 3) [N·m], −∂τ/∂δ
     (3n × 3n) into block band storage ``blocks`` (:mod:`.band`). Returns Σ|τ|², the largest
     |M_ii| and the largest |M_rc − M_cr| within a diagonal block.
 
-    ``r_l = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` is the link's rotation error. A link l with receiver i
-    adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source j, ``−g·J_r⁻¹(r_l)ᵀ`` to
-    block (i, j) (III-B's torque differentiated on the manifold). One pass rather than one for
-    the errors and one for the Jacobian: each link's error is used where it is computed, and
-    the Jacobian at an accepted step is the next Newton step's, or the minimum test's at the
-    rest state (measured in docs/performance.md).
+    ``r_l = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` is the link's rotation error, ``q_src ⊗ q_off`` of a
+    link from a reference's slot taken from ``link_q`` (:func:`_slot_link_rotations`). A link l
+    with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source j,
+    ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j) (III-B's torque differentiated on the manifold). One
+    pass rather than one for the errors and one for the Jacobian: each link's error is used
+    where it is computed, and the Jacobian at an accepted step is the next Newton step's, or
+    the minimum test's at the rest state (measured in docs/performance.md).
 
     A diagonal block's antisymmetric part is ½[τ_i]× (the links' ½[r]× terms summed): away
     from rest the Jacobian is not symmetric, and the asymmetry returned says so without
@@ -176,32 +197,37 @@ def _rotation_state(
             j = source[link]
             if j < n:
                 ax, ay, az, aw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+                bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
+                qx = aw * bx + ax * bw + ay * bz - az * by
+                qy = aw * by - ax * bz + ay * bw + az * bx
+                qz = aw * bz + ax * by - ay * bx + az * bw
+                qw = aw * bw - ax * bx - ay * by - az * bz
             else:
-                ax, ay, az, aw = slots[j - n, 3], slots[j - n, 4], slots[j - n, 5], slots[j - n, 6]
-            bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
-            qx = aw * bx + ax * bw + ay * bz - az * by
-            qy = aw * by - ax * bz + ay * bw + az * bx
-            qz = aw * bz + ax * by - ay * bx + az * bw
-            qw = aw * bw - ax * bx - ay * by - az * bz
+                qx, qy, qz, qw = link_q[link, 0], link_q[link, 1], link_q[link, 2], link_q[link, 3]
             dx = qw * cx + qx * cw + qy * cz - qz * cy
             dy = qw * cy - qx * cz + qy * cw + qz * cx
             dz = qw * cz + qx * cy - qy * cx + qz * cw
             dw = qw * cw - qx * cx - qy * cy - qz * cz
             if dw < 0.0:
                 dx, dy, dz, dw = -dx, -dy, -dz, -dw
-            scale = _log_scale(np.sqrt((dx * dx + dy * dy) + dz * dz), dw)
+            scale = _log_scale((dx * dx + dy * dy) + dz * dz, dw)
             rx, ry, rz = dx * scale, dy * scale, dz * scale
             g = gain_rot[link]
             tx += g * rx
             ty += g * ry
             tz += g * rz
-            # g·J_r⁻¹(r) entry by entry, in scalars: through a 3×3 scratch array every store
-            # would make LLVM reload what it cannot prove the store left alone.
+            # g·J_r⁻¹(r) entry by entry, in scalars (through a 3×3 scratch array every store
+            # would make LLVM reload what it cannot prove the store left alone), with the
+            # symmetric c·r·rᵀ formed once for both triangles: 24 operations, not 39.
             c, d = _inv_jacobian_right_coefficients(rx, ry, rz)
-            hx, hy, hz = 0.5 * rx, 0.5 * ry, 0.5 * rz
-            j00, j01, j02 = g * (d + c * rx * rx), g * (c * rx * ry - hz), g * (c * rx * rz + hy)
-            j10, j11, j12 = g * (c * ry * rx + hz), g * (d + c * ry * ry), g * (c * ry * rz - hx)
-            j20, j21, j22 = g * (c * rz * rx - hy), g * (c * rz * ry + hx), g * (d + c * rz * rz)
+            gd, gc, gh = g * d, g * c, 0.5 * g
+            gcx, gcy, gcz = gc * rx, gc * ry, gc * rz
+            ghx, ghy, ghz = gh * rx, gh * ry, gh * rz
+            sxy, sxz, syz = gcx * ry, gcx * rz, gcy * rz
+            j00, j11, j22 = gd + gcx * rx, gd + gcy * ry, gd + gcz * rz
+            j01, j10 = sxy - ghz, sxy + ghz
+            j02, j20 = sxz + ghy, sxz - ghy
+            j12, j21 = syz - ghx, syz + ghx
             diagonal[0, 0] += j00
             diagonal[0, 1] += j01
             diagonal[0, 2] += j02
@@ -318,13 +344,15 @@ def _solve_rotations(
     whether the result is a minimum of U with every torque below ``tol``."""
     blocks, inverses, chol, q_new = work.blocks, work.inverses, work.chol, work.q_new
     tau, tau_new, delta = work.vectors[0], work.vectors[1], work.vectors[2]
-    merit, largest, asymmetry = _rotation_state(model, slots, q, tau, blocks)
+    link_q = work.link_q
+    _slot_link_rotations(model, slots, q.shape[0], link_q)
+    merit, largest, asymmetry = _rotation_state(model, link_q, q, tau, blocks)
     iterations = 0
     while _max_row_norm(tau) > tol and iterations < max_iterations:
         iterations += 1
         _copy(delta, tau)
         if not _newton_step(blocks, delta, inverses, chol, largest, asymmetry):
-            _rotation_state(model, slots, q, tau_new, blocks)  # the LU overwrote it
+            _rotation_state(model, link_q, q, tau_new, blocks)  # the LU overwrote it
             _copy(delta, tau)
             if not _pivoted_step(blocks, delta):
                 break  # singular: nothing holds some rotation, and it is not at rest either
@@ -334,7 +362,7 @@ def _solve_rotations(
         accepted = False
         for _ in range(_MAX_HALVINGS):
             _turn(q, delta, alpha, q_new)
-            merit_new, largest, asymmetry = _rotation_state(model, slots, q_new, tau_new, blocks)
+            merit_new, largest, asymmetry = _rotation_state(model, link_q, q_new, tau_new, blocks)
             if merit_new <= (1.0 - 2.0 * _ARMIJO * alpha) * merit:
                 accepted = True
                 break
@@ -407,49 +435,6 @@ def _band_times(a: Array, reach: int, p: Array, out: Array) -> None:
 
 
 @_jit
-def _obstacle_energy(model: LinkModel, scene: SceneArrays, p: Array) -> float:
-    """Σφ_c [J] over the (sample, obstacle) pairs acting now: ``k·log(2R/d)``, plus
-    ``k·(d/(2R) − 1)`` for the shifted law (both 0 at the cut-off d = 2R)."""
-    k = model.k_collision
-    obs = scene.obs_pos
-    if obs.shape[0] == 0 or k == 0.0:
-        return 0.0
-    total = 0.0
-    for i in range(p.shape[0]):
-        for o in range(obs.shape[0]):
-            dx, dy, dz = p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2]
-            d = np.sqrt(max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2))
-            cutoff = 2.0 * scene.obs_radius[o]
-            if scene.candidate[i, o] and d < cutoff:
-                ratio = d / cutoff
-                phi = -np.log(ratio)
-                if model.shifted:
-                    phi = phi + ratio - 1.0
-                total += k * phi
-    return total
-
-
-@_jit
-def _obstacles_act(model: LinkModel, scene: SceneArrays, p: Array) -> bool:
-    """Whether an obstacle acts on a sample at positions ``p`` (the pairs
-    :func:`_position_jacobian` adds): the Newton system is then 3n × 3n instead of one n × n
-    matrix for x, y and z. A scan that stops at the first acting pair, rather than building the
-    block matrix to find out (14 µs at n = 1,000, twice a solve)."""
-    k = model.k_collision
-    obs = scene.obs_pos
-    if obs.shape[0] == 0 or k == 0.0:
-        return False
-    for i in range(p.shape[0]):
-        for o in range(obs.shape[0]):
-            dx, dy, dz = p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2]
-            d2 = max((dx * dx + dy * dy) + dz * dz, _MIN_OBSTACLE_D2)
-            cutoff = 2.0 * scene.obs_radius[o]
-            if scene.candidate[i, o] and d2 < cutoff * cutoff:
-                return True
-    return False
-
-
-@_jit
 def _position_jacobian(
     model: LinkModel, scene: SceneArrays, p: Array, a: Array, convex: bool, blocks: Array
 ) -> bool:
@@ -472,28 +457,37 @@ def _position_jacobian(
     if obs.shape[0] == 0 or k == 0.0:
         return False
     acting = False
-    for i in range(n):
-        diagonal = blocks[i, reach]
-        for o in range(obs.shape[0]):
-            diff = (p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2])
-            d2 = max((diff[0] * diff[0] + diff[1] * diff[1]) + diff[2] * diff[2], _MIN_OBSTACLE_D2)
-            cutoff = 2.0 * scene.obs_radius[o]
-            if not (scene.candidate[i, o] and d2 < cutoff * cutoff):
-                continue
-            acting = True
-            d = np.sqrt(d2)
-            s = k / d2
-            ds_over_d = -2.0 * k / (d2 * d2)
-            if model.shifted:
-                s = s - k / (d * cutoff)
-                ds_over_d = ds_over_d + k / (d2 * d * cutoff)
-            for e in range(3):
-                for c in range(3):
-                    if convex:
-                        jac = (s + ds_over_d * d2) / d2 * diff[e] * diff[c]
-                    else:
-                        jac = ds_over_d * diff[e] * diff[c] + (s if e == c else 0.0)
-                    diagonal[e, c] -= jac
+    near = np.empty(obs.shape[0], dtype=np.bool_)
+    for start in range(0, n, BLOCK):
+        stop = min(start + BLOCK, n)
+        if not near_obstacles(p, start, stop, obs, scene.obs_radius, near):
+            continue
+        for i in range(start, stop):
+            diagonal = blocks[i, reach]
+            for o in range(obs.shape[0]):
+                if not near[o]:
+                    continue
+                diff = (p[i, 0] - obs[o, 0], p[i, 1] - obs[o, 1], p[i, 2] - obs[o, 2])
+                d2 = max(
+                    (diff[0] * diff[0] + diff[1] * diff[1]) + diff[2] * diff[2], _MIN_OBSTACLE_D2
+                )
+                cutoff = 2.0 * scene.obs_radius[o]
+                if not (scene.candidate[i, o] and d2 < cutoff * cutoff):
+                    continue
+                acting = True
+                d = np.sqrt(d2)
+                s = k / d2
+                ds_over_d = -2.0 * k / (d2 * d2)
+                if model.shifted:
+                    s = s - k / (d * cutoff)
+                    ds_over_d = ds_over_d + k / (d2 * d * cutoff)
+                for e in range(3):
+                    for c in range(3):
+                        if convex:
+                            jac = (s + ds_over_d * d2) / d2 * diff[e] * diff[c]
+                        else:
+                            jac = ds_over_d * diff[e] * diff[c] + (s if e == c else 0.0)
+                        diagonal[e, c] -= jac
     return acting
 
 
@@ -555,13 +549,12 @@ def _solve_positions(
     _band_times(a, reach, p, f_links)
     _subtract_from(rhs, f_links)
     _copy(force, f_links)
-    _add_obstacle_forces(model, scene, p, force)
-    phi = _obstacle_energy(model, scene, p)
+    phi, acting = _add_obstacle_forces(model, scene, p, force)
     iterations = 0
     while _max_row_norm(force) > tol and iterations < max_iterations:
         iterations += 1
         _copy(step, force)
-        if not _obstacles_act(model, scene, p):
+        if not acting:
             # Links only: A is the same n × n band matrix for x, y and z.
             solved, definite = _shifted_solve(a, reach, step, chol_a)
         else:
@@ -586,8 +579,7 @@ def _solve_positions(
             _along(p, step, alpha, p_new)
             _along(f_links, a_step, -alpha, f_links_new)
             _copy(force_new, f_links_new)
-            _add_obstacle_forces(model, scene, p_new, force_new)
-            phi_new = _obstacle_energy(model, scene, p_new)
+            phi_new, acting_new = _add_obstacle_forces(model, scene, p_new, force_new)
             # ΔΦ of the quadratic link part in closed form: no cancellation between large Φ.
             change = -alpha * step_links + 0.5 * alpha * alpha * curvature + (phi_new - phi)
             if change <= _ARMIJO * alpha * slope:
@@ -603,17 +595,17 @@ def _solve_positions(
         _copy(p, p_new)
         _copy(f_links, f_links_new)
         _copy(force, force_new)
-        phi = phi_new
+        phi, acting = phi_new, acting_new
     # The force was updated incrementally; recompute it afresh for the convergence test.
     _band_times(a, reach, p, force)
     _subtract_from(rhs, force)
-    _add_obstacle_forces(model, scene, p, force)
+    _, acting = _add_obstacle_forces(model, scene, p, force)
     _copy(force_out, force)
     if _max_row_norm(force) > tol:
         return iterations, False
     # Links alone are positive definite whenever a reference holds the chain; only an
     # obstacle's negative sideways stiffness can make the rest state a saddle.
-    if not _obstacles_act(model, scene, p):
+    if not acting:
         return iterations, True
     _position_jacobian(model, scene, p, a, False, blocks)
     return iterations, _minimum(blocks, chol)
@@ -648,7 +640,7 @@ def _solve(
     p, q = p0.copy(), q0.copy()
     n = p.shape[0]
     reach = link_reach_of(links.row_ptr, links.row_link, links.source, n)
-    if not fits(scratch, n, reach):
+    if not fits(scratch, n, reach, links.source.shape[0]):
         raise ValueError("the solve's working arrays do not fit its samples and links")
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
     # Each phase ends with its own residual at the rest state: the torques depend on q only,
@@ -702,7 +694,7 @@ def solve(
     plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it), in the
     working arrays ``work`` (:meth:`.fast.FastKernel.solve_work`; None: new ones)."""
     if work is None:
-        work = SolveWork.empty(p.shape[0], link_reach(model))
+        work = SolveWork.empty(p.shape[0], link_reach(model), model.source.size)
     p_rest, q_rest, F, tau, phases, norms = _solve(
         tuple(model),
         scene,

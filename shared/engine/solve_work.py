@@ -47,11 +47,12 @@ class SolveWork(NamedTuple):
     chol_band: Array  # (n, R + 1): A's Cholesky factor
     vectors: Array  # (VECTORS, n, 3): torques, forces, steps
     q_new: Array  # (n, 4): a trial of the rotation phase's line search
+    link_q: Array  # (L, 4): q_slot ⊗ q_offset of each link from a reference's slot [xyzw]
 
     @classmethod
-    def empty(cls, n: int, reach: int) -> SolveWork:
-        """Arrays for ``n`` samples and links reaching ``reach`` ≥ 1 samples, their pages
-        touched (zeros): the page faults are taken here, not by the first solve."""
+    def empty(cls, n: int, reach: int, links: int) -> SolveWork:
+        """Arrays for ``n`` samples and ``links`` links reaching ``reach`` ≥ 1 samples, their
+        pages touched (zeros): the page faults are taken here, not by the first solve."""
         return cls(
             blocks=_touched((n, 2 * reach + 1, 3, 3)),
             inverses=_touched((n, 3, 3)),
@@ -60,13 +61,14 @@ class SolveWork(NamedTuple):
             chol_band=_touched((n, reach + 1)),
             vectors=_touched((VECTORS, n, 3)),
             q_new=_touched((n, 4)),
+            link_q=_touched((links, 4)),
         )
 
 
 @_jit
-def fits(work: SolveWork, n: int, reach: int) -> bool:
-    """Whether ``work`` has the shapes :meth:`SolveWork.empty` gives ``n`` and ``reach`` (the
-    compiled solve checks before it writes: it has no bounds checks)."""
+def fits(work: SolveWork, n: int, reach: int, links: int) -> bool:
+    """Whether ``work`` has the shapes :meth:`SolveWork.empty` gives ``n``, ``reach`` and
+    ``links`` (the compiled solve checks before it writes: it has no bounds checks)."""
     b, v = work.blocks.shape, work.vectors.shape
     return (
         (b[0] == n and b[1] == 2 * reach + 1 and b[2] == 3 and b[3] == 3)
@@ -76,6 +78,7 @@ def fits(work: SolveWork, n: int, reach: int) -> bool:
         and work.chol_band.shape == (n, reach + 1)
         and (v[0] == VECTORS and v[1] == n and v[2] == 3)
         and work.q_new.shape == (n, 4)
+        and work.link_q.shape == (links, 4)
     )
 
 

@@ -3,10 +3,10 @@
 
 The first run on a machine compiles them (~12 s of CPU on the 2-core development machine); every
 later process loads them from the cache. ``make`` runs this before ``up``, ``unit`` and ``test``
-whenever a kernel module (fast.py, band.py, solve_fast.py, solve_work.py, edge_kernel.py)
-changed, so that ``make up`` compiles nothing while its services start. Where numba is
-unusable the engine keeps its numpy step (perception its numpy edge fit), and this says so; it
-exits 0 either way.
+whenever a kernel module (fast.py, band.py, near.py, solve_fast.py, solve_work.py,
+edge_kernel.py) changed, so that ``make up`` compiles nothing while its services start. Where
+numba is unusable the engine keeps its numpy step (perception its numpy edge fit), and this says
+so; it exits 0 either way.
 """
 
 from __future__ import annotations
@@ -25,9 +25,10 @@ from .simulation import prepare_kernels
 #: a cache entry by the stamp of its own file only, so a caller's entry would outlive an edit of
 #: its callee's file (the old callee stays inlined in it).
 CALLEES = {
-    "band": ("fast",),
+    "fast": ("near",),
+    "band": ("fast", "near"),
     "solve_work": ("band",),
-    "solve_fast": ("fast", "band", "solve_work"),
+    "solve_fast": ("fast", "band", "solve_work", "near"),
 }
 
 
@@ -43,9 +44,10 @@ def _cache_dir(module: ModuleType) -> Path | None:
 def drop_stale_caches() -> list[Path]:
     """Delete the cache entries of a kernel module older than a file it calls into (see
     :data:`CALLEES`), so that the next load compiles them again; returns what was deleted."""
-    from . import band, fast, solve_fast, solve_work
+    from . import band, fast, near, solve_fast, solve_work
 
     modules: dict[str, ModuleType] = {
+        "near": near,
         "fast": fast,
         "band": band,
         "solve_work": solve_work,

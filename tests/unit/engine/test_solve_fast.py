@@ -113,6 +113,8 @@ def test_a_workspace_of_another_size_is_refused() -> None:
     sim.set_scene(Scene.of_demonstration(demo))
     scene = sim.kernel.scene(sim.slot_poses, sim.obstacles)
     p, q = demo.poses[:, :3], demo.poses[:, 3:]
-    for wrong in (solve_fast.SolveWork.empty(39, 1), solve_fast.SolveWork.empty(40, 2)):
+    links = sim.kernel.model.source.size
+    empty = solve_fast.SolveWork.empty
+    for wrong in (empty(39, 1, links), empty(40, 2, links), empty(40, 1, links - 1)):
         with pytest.raises(ValueError, match="working arrays do not fit"):
             solve_fast.solve(sim.kernel.model, scene, p, q, 50, 1e-10, wrong)
