@@ -24,7 +24,28 @@ except Exception as exc:  # pragma: no cover - numba is a pinned dependency
     numba = None  # type: ignore[assignment]
     NUMBA_IMPORT_ERROR = f"{type(exc).__name__}: {exc}"
 
-__all__ = ["NUMBA_IMPORT_ERROR", "jit", "numba", "unusable_reason", "warmed_up"]
+__all__ = [
+    "NUMBA_IMPORT_ERROR",
+    "jit",
+    "jit_inline",
+    "jit_restrict",
+    "numba",
+    "unusable_reason",
+    "warmed_up",
+]
+
+
+def _noalias_pipeline() -> type:
+    """A numba compiler pipeline, the default one, that declares the function's array arguments
+    ``noalias`` (C's ``restrict``): numba has the flag but no decorator option for it."""
+    from numba.core.compiler import CompilerBase, DefaultPassBuilder
+
+    class NoAliasCompiler(CompilerBase):
+        def define_pipelines(self) -> list[Any]:
+            self.state.flags.noalias = True
+            return [DefaultPassBuilder.define_nopython_pipeline(self.state)]  # type: ignore[no-untyped-call]
+
+    return NoAliasCompiler
 
 
 def jit(func: _F) -> _F:
@@ -35,9 +56,29 @@ def jit(func: _F) -> _F:
     which also spares the compiled code a zero test per division. No fast-math: LLVM may then
     neither reassociate nor contract into FMAs, so each operation rounds as NumPy's does.
     """
+    return _njit(func, {})
+
+
+def jit_inline(func: _F) -> _F:
+    """:func:`jit`, inlined into its callers by numba itself (``inline="always"``), so that a
+    loop calling it can still be vectorised: LLVM does not always inline a numba function that
+    returns a tuple."""
+    return _njit(func, {"inline": "always"})
+
+
+def jit_restrict(func: _F) -> _F:
+    """:func:`jit` for a kernel whose array arguments never overlap (the caller's promise, as
+    C's ``restrict``): LLVM may then vectorise its loops without run-time overlap checks, which
+    it gives up on beyond a handful of arrays. A per-function flag, no process-wide setting."""
     if numba is None:
         return func
-    options: dict[str, Any] = {"fastmath": False, "error_model": "numpy", "nogil": True}
+    return _njit(func, {"pipeline_class": _noalias_pipeline()})
+
+
+def _njit(func: _F, extra: dict[str, Any]) -> _F:
+    if numba is None:
+        return func
+    options: dict[str, Any] = {"fastmath": False, "error_model": "numpy", "nogil": True, **extra}
     try:
         return numba.njit(cache=True, **options)(func)  # type: ignore[no-any-return]
     except RuntimeError as exc:

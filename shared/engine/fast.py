@@ -58,12 +58,15 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from shared.jit import jit as _jit
+from shared.jit import jit_inline as _jit_inline
+from shared.jit import jit_restrict as _jit_restrict
 from shared.jit import warmed_up
 
 from .links import SUCCESSOR, Links
@@ -106,6 +109,11 @@ class LinkModel(NamedTuple):
     shifted: bool  # obstacle force shifted to zero at 2R, else the printed k/d
     bend: Array  # (n, 3) demonstrated second differences in the samples' frames [m]
     k_bend: float  # bending gain [N/m], 0: no bending terms
+    # The link constants again in row order, one row of the array per quantity (structure of
+    # arrays): link jj of the rows is row_link[jj]. The vectorised loop reads them in sequence.
+    row_source: NDArray[np.intp]  # (L,) source[row_link]
+    row_offset: Array  # (7, L) offset[row_link] [m, xyzw]
+    row_gain: Array  # (2, L) gain[row_link], gain_rot[row_link]
 
 
 class SceneArrays(NamedTuple):
@@ -159,10 +167,11 @@ class Wrench(NamedTuple):
 
 class Scratch(NamedTuple):
     """One simulation's working arrays for a step (as Pinocchio's Data), all (n, 3) but
-    ``stage_q`` (n, 4): an RK4 stage's state and accelerations, its forces, the running sums.
+    ``stage_q`` (n, 4): an RK4 stage's state and accelerations, its forces, the running sums;
+    and the link loop's ``link_poses`` (14, L) and ``link_terms`` (6, L) (:func:`_link_forces`).
 
-    They cross into numba as two blocks (:meth:`blocks`; two arrays are typed faster than
-    twelve) and are named again inside by :func:`_scratch`.
+    They cross into numba as four blocks (:meth:`blocks`; four arrays are typed faster than
+    fourteen) and are named again inside by :func:`_scratch`.
     """
 
     stage_p: Array
@@ -177,12 +186,15 @@ class Scratch(NamedTuple):
     sum_w: Array
     sum_a: Array
     sum_alpha: Array
+    link_poses: Array
+    link_terms: Array
 
     @staticmethod
-    def blocks(n: int) -> tuple[Array, Array]:
-        """Uninitialised scratch for ``n`` particles: the (n, 3) arrays as one (11, n, 3) block,
-        and ``stage_q`` (n, 4)."""
-        return np.empty((len(Scratch._fields) - 1, n, 3)), np.empty((n, 4))
+    def blocks(n: int, links: int) -> tuple[Array, Array, Array, Array]:
+        """Uninitialised scratch for ``n`` particles and ``links`` links: the (n, 3) arrays as
+        one (11, n, 3) block, ``stage_q`` (n, 4), ``link_poses`` and ``link_terms``."""
+        vectors = np.empty((len(Scratch._fields) - 3, n, 3))
+        return vectors, np.empty((n, 4)), np.empty((14, links)), np.empty((6, links))
 
 
 class Step(NamedTuple):
@@ -228,28 +240,80 @@ class Step(NamedTuple):
 # below 1e-19 relative, is the same function to rounding: a result within an ulp or two of libm's
 # (and of numpy's). Larger arguments, rare near equilibrium, take the library functions.
 _ATAN_SERIES_MAX = 0.03  # x = s/w, first dropped term x¹²/13 < 5e-20
+_ATAN_SERIES_MAX2 = _ATAN_SERIES_MAX * _ATAN_SERIES_MAX
+# Cephes' atan: tan(3π/8), the low bits of π/2, and the rational approximation's coefficients.
+_T3P8 = 2.41421356237309504880
+_MOREBITS = 6.123233995736765886130e-17
+_ATAN_P0 = -8.750608600031904122785e-1
+_ATAN_P1 = -1.615753718733365076637e1
+_ATAN_P2 = -7.500855792314704667340e1
+_ATAN_P3 = -1.228866684490136173410e2
+_ATAN_P4 = -6.485021904942025371773e1
+_ATAN_Q0 = 2.485846490142306297962e1
+_ATAN_Q1 = 1.650270098316988542046e2
+_ATAN_Q2 = 4.328810604912902668951e2
+_ATAN_Q3 = 4.853903996359136964868e2
+_ATAN_Q4 = 1.945506571482613964425e2
 _SINCOS_SERIES_MAX = 0.03  # θ/2, first dropped terms (θ/2)¹⁰/10! and /11! < 2e-22
+
+
+@_jit
+def _series_log_scale(s2: float, w: float) -> float:
+    """:func:`_log_scale` by the series of atan(x)/x, x = s/w, right for s < 0.03·w only."""
+    inv_w = 1.0 / w
+    x2 = s2 * (inv_w * inv_w)
+    # atan(x)/x = 1 − x²/3 + x⁴/5 − x⁶/7 + x⁸/9 − x¹⁰/11
+    series = 1.0 - x2 * (
+        1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0))))
+    )
+    return 2.0 * series * inv_w
+
+
+@_jit
+def _atan2_positive(s: float, w: float) -> float:
+    """``atan2(s, w)`` [rad] for s, w ≥ 0 (not both 0) in arithmetic and selects only, so that a
+    loop calling it vectorises (libm's atan2 is a call LLVM cannot vectorise).
+
+    The rational approximation of atan on [0, 0.66] of the Cephes library (S. L. Moshier), with
+    its range reduction: x = s/w, or (s − w)/(s + w) + π/4, or −w/s + π/2. Within 2 ulp of
+    numpy's arctan2 over 2·10⁶ random angles in [0, π/2] (tests/unit/engine/test_fast.py)."""
+    low = s <= 0.66 * w
+    high = s > _T3P8 * w
+    num = s if low else (-w if high else s - w)
+    den = w if low else (s if high else s + w)
+    base = 0.0 if low else (0.5 * np.pi if high else 0.25 * np.pi)
+    extra = 0.0 if low else (_MOREBITS if high else 0.5 * _MOREBITS)
+    x = num / den
+    z = x * x
+    p = (((_ATAN_P0 * z + _ATAN_P1) * z + _ATAN_P2) * z + _ATAN_P3) * z + _ATAN_P4
+    q = ((((z + _ATAN_Q0) * z + _ATAN_Q1) * z + _ATAN_Q2) * z + _ATAN_Q3) * z + _ATAN_Q4
+    return base + ((x + x * (z * p / q)) + extra)
 
 
 @_jit
 def _log_scale(s2: float, w: float) -> float:
     """``angle / s`` with ``angle = 2·atan2(s, w)``, for the squared norm ``s2 = s²`` of a unit
-    quaternion's vector part and its ``w`` ≥ 0 (:func:`.pose.quat_log`); ``2/w`` below
-    s = 1e-8 as there. From s² and with one division: the series branch, where nearly every link
-    is near a rest state, then needs neither the square root nor a second division, each ~15
-    cycles in every link's chain of dependent operations."""
+    quaternion's vector part and its ``w`` ≥ 0 (:func:`.pose.quat_log`); 2/w at s = 0, as there.
+    The series of atan(x)/x, x = s/w, below x = 0.03 (nearly every link near a rest state: from
+    s² and with one division, no square root), :func:`_atan2_positive` above; 2/w itself below
+    s = 1e-8 (a link at rest, most links of a chain a scene change left unbent)."""
     if s2 <= _SMALL_ANGLE * _SMALL_ANGLE:
         return 2.0 / w
-    if s2 < (_ATAN_SERIES_MAX * _ATAN_SERIES_MAX) * (w * w):
-        inv_w = 1.0 / w
-        x2 = s2 * (inv_w * inv_w)  # x = s/w
-        # atan(x)/x = 1 − x²/3 + x⁴/5 − x⁶/7 + x⁸/9 − x¹⁰/11
-        series = 1.0 - x2 * (
-            1.0 / 3.0 - x2 * (1.0 / 5.0 - x2 * (1.0 / 7.0 - x2 * (1.0 / 9.0 - x2 * (1.0 / 11.0))))
-        )
-        return 2.0 * series * inv_w
+    if s2 < _ATAN_SERIES_MAX2 * (w * w):
+        return _series_log_scale(s2, w)
+    s = math.sqrt(s2)
+    return (2.0 * _atan2_positive(s, w)) / s
+
+
+@_jit_inline
+def _log_scale_selected(s2: float, w: float) -> float:
+    """:func:`_log_scale` without a branch, for a loop that is to vectorise: both ways are
+    computed and a select keeps one (the general one is nan at s = 0, where the series is
+    kept)."""
+    series = _series_log_scale(s2, w)
     s = np.sqrt(s2)
-    return float((2.0 * np.arctan2(s, w)) / s)
+    general = (2.0 * _atan2_positive(s, w)) / s
+    return series if s2 < _ATAN_SERIES_MAX2 * (w * w) else general
 
 
 @_jit
@@ -268,83 +332,130 @@ def _exp_scale(theta: float) -> tuple[float, float]:
     return np.sin(half) / theta, np.cos(half)
 
 
+# The link loop in three passes, so that its arithmetic runs on vectors (AVX2: four links at a
+# time). In one loop over receivers and their links, LLVM vectorises nothing: each link reads
+# its source through an index, and the per-receiver sums are chains. So: (1) gather each link's
+# source and receiver poses into a structure of arrays in row order; (2) compute every link's
+# force and torque terms in a loop of independent iterations over those arrays, compiled with
+# its arrays declared non-overlapping (shared.jit.jit_restrict: without it LLVM gives up on the
+# overlap checks that two dozen streams would need); (3) sum each receiver's terms in row order,
+# the reference's order. The rotation error's logarithm is branch-free (_log_scale_selected), its
+# atan written out: libm's is a call, which no loop around it can vectorise. Measured at
+# n = 1,000 (docs/performance.md, "RK4 simulation"): the link forces 62 → 42 µs (the gather
+# 17 µs, the terms 20 µs, the sums 5 µs), the RK4 step 339 → 265 µs.
+
+
 @_jit
-def _link_forces(model: LinkModel, slots: Array, at: Poses, out: Wrench) -> None:
+def _gather_link_poses(model: LinkModel, slots: Array, at: Poses, poses: Array) -> None:
+    """``poses`` (14, L) in row order: the source pose (p, q: rows 0–6; a particle or a
+    reference slot), the receiver's position (7–9) and its inverse orientation, the conjugate
+    (10–13)."""
+    p, q, source = at.p, at.q, model.row_source
+    n = p.shape[0]
+    for i in range(n):
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            j = source[jj]
+            if j < n:
+                poses[0, jj], poses[1, jj], poses[2, jj] = p[j, 0], p[j, 1], p[j, 2]
+                poses[3, jj], poses[4, jj] = q[j, 0], q[j, 1]
+                poses[5, jj], poses[6, jj] = q[j, 2], q[j, 3]
+            else:
+                for c in range(7):
+                    poses[c, jj] = slots[j - n, c]
+            poses[7, jj], poses[8, jj], poses[9, jj] = p[i, 0], p[i, 1], p[i, 2]
+            # q_i⁻¹: the conjugate (the reference multiplies by [-1, -1, -1, 1], an exact negation).
+            poses[10, jj], poses[11, jj] = -q[i, 0], -q[i, 1]
+            poses[12, jj], poses[13, jj] = -q[i, 2], q[i, 3]
+
+
+@_jit_inline
+def _link_error(poses: Array, offset: Array, jj: int) -> tuple[float, float, float, float, float,
+                                                                float, float]:  # fmt: skip
+    """Link jj's position error ``e = p_t − p_i`` [m] and ``d = q_t ⊗ q_i⁻¹`` on the shortest
+    arc (w ≥ 0), the target ``t = t_src · offset`` (``poses`` and ``offset`` in row order)."""
+    apx, apy, apz = poses[0, jj], poses[1, jj], poses[2, jj]
+    ax, ay, az, aw = poses[3, jj], poses[4, jj], poses[5, jj], poses[6, jj]
+    cx, cy, cz, cw = poses[10, jj], poses[11, jj], poses[12, jj], poses[13, jj]
+    bvx, bvy, bvz = offset[0, jj], offset[1, jj], offset[2, jj]
+    bx, by, bz, bw = offset[3, jj], offset[4, jj], offset[5, jj], offset[6, jj]
+    # quat_rotate(a, b_p) = v + w·t + u × t with t = 2·(u × v).
+    t1 = 2.0 * (ay * bvz - az * bvy)
+    t2 = 2.0 * (az * bvx - ax * bvz)
+    t3 = 2.0 * (ax * bvy - ay * bvx)
+    ex = apx + ((bvx + aw * t1) + (ay * t3 - az * t2)) - poses[7, jj]
+    ey = apy + ((bvy + aw * t2) + (az * t1 - ax * t3)) - poses[8, jj]
+    ez = apz + ((bvz + aw * t3) + (ax * t2 - ay * t1)) - poses[9, jj]
+    # q_t = q_a ⊗ q_offset, then d = q_t ⊗ q_i⁻¹.
+    qx = aw * bx + ax * bw + ay * bz - az * by
+    qy = aw * by - ax * bz + ay * bw + az * bx
+    qz = aw * bz + ax * by - ay * bx + az * bw
+    qw = aw * bw - ax * bx - ay * by - az * bz
+    dx = qw * cx + qx * cw + qy * cz - qz * cy
+    dy = qw * cy - qx * cz + qy * cw + qz * cx
+    dz = qw * cz + qx * cy - qy * cx + qz * cw
+    dw = qw * cw - qx * cx - qy * cy - qz * cz
+    # log on the shortest arc: q and −q are one rotation, take w ≥ 0 (a select, not a branch).
+    sign = 1.0 if dw >= 0.0 else -1.0
+    return ex, ey, ez, sign * dx, sign * dy, sign * dz, sign * dw
+
+
+@_jit_inline
+def _link_terms_of(
+    ex: float, ey: float, ez: float, rx: float, ry: float, rz: float, g: float, gr: float,
+    paper_law: bool,
+) -> tuple[float, float, float, float, float, float]:  # fmt: skip
+    """``g·f(e)`` and ``g_rot·f(r)``: f the identity (linear law) or ``|x|²·x`` (the paper's)."""
+    if paper_law:
+        m = (ex * ex + ey * ey) + ez * ez
+        ex, ey, ez = m * ex, m * ey, m * ez
+        m = (rx * rx + ry * ry) + rz * rz
+        rx, ry, rz = m * rx, m * ry, m * rz
+    return g * ex, g * ey, g * ez, gr * rx, gr * ry, gr * rz
+
+
+@_jit_restrict
+def _link_terms(poses: Array, offset: Array, gains: Array, paper_law: bool, terms: Array) -> None:
+    """Every link's force and torque terms (rows 0–2, 3–5 of ``terms`` (6, L), row order) from
+    ``poses`` (:func:`_gather_link_poses`) and the row-ordered offsets and gains."""
+    for jj in range(poses.shape[1]):
+        ex, ey, ez, dx, dy, dz, dw = _link_error(poses, offset, jj)
+        scale = _log_scale_selected((dx * dx + dy * dy) + dz * dz, dw)
+        fx, fy, fz, tx, ty, tz = _link_terms_of(
+            ex, ey, ez, dx * scale, dy * scale, dz * scale, gains[0, jj], gains[1, jj], paper_law
+        )
+        terms[0, jj], terms[1, jj], terms[2, jj] = fx, fy, fz
+        terms[3, jj], terms[4, jj], terms[5, jj] = tx, ty, tz
+
+
+@_jit
+def _link_forces(
+    model: LinkModel, slots: Array, at: Poses, out: Wrench, poses: Array, terms: Array
+) -> None:
     """Net link force ``out.F`` (n, 3) [N] and torque ``out.tau`` (n, 3) [N·m] at poses ``at``
-    (III-B), the reference slots at ``slots`` (m, 7).
+    (III-B), the reference slots at ``slots`` (m, 7); ``poses`` (14, L) and ``terms`` (6, L)
+    the scratch of the passes above.
 
     For each receiver i, its links l in increasing index: target ``t = t_src · offset_l``,
     ``e = p_t − p_i``, ``r = log(q_t ⊗ q_i⁻¹)`` on the shortest arc, ``F_i += g_l · f(e)``,
     ``tau_i += g_rot_l · f(r)``. Sources ``≥ n`` are reference slots (rows of ``slots``).
     """
-    p, q = at.p, at.q
-    source, offset, gain, gain_rot = model.source, model.offset, model.gain, model.gain_rot
+    _gather_link_poses(model, slots, at, poses)
+    _link_terms(poses, model.row_offset, model.row_gain, model.paper_law, terms)
     F, tau = out.F, out.tau
-    n = p.shape[0]
-    for i in range(n):
+    for i in range(F.shape[0]):
         fx = 0.0
         fy = 0.0
         fz = 0.0
         tx = 0.0
         ty = 0.0
         tz = 0.0
-        pix = p[i, 0]
-        piy = p[i, 1]
-        piz = p[i, 2]
-        # q_i⁻¹: the conjugate (the reference multiplies by [-1, -1, -1, 1], an exact negation).
-        cx = -q[i, 0]
-        cy = -q[i, 1]
-        cz = -q[i, 2]
-        cw = q[i, 3]
         for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
-            link = model.row_link[jj]
-            j = source[link]
-            if j < n:
-                apx, apy, apz = p[j, 0], p[j, 1], p[j, 2]
-                ax, ay, az, aw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
-            else:
-                k = j - n
-                apx, apy, apz = slots[k, 0], slots[k, 1], slots[k, 2]
-                ax, ay, az, aw = slots[k, 3], slots[k, 4], slots[k, 5], slots[k, 6]
-            bvx, bvy, bvz = offset[link, 0], offset[link, 1], offset[link, 2]
-            bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
-            # quat_rotate(a, b_p) = v + w·t + u × t with t = 2·(u × v).
-            t1 = 2.0 * (ay * bvz - az * bvy)
-            t2 = 2.0 * (az * bvx - ax * bvz)
-            t3 = 2.0 * (ax * bvy - ay * bvx)
-            ex = apx + ((bvx + aw * t1) + (ay * t3 - az * t2)) - pix
-            ey = apy + ((bvy + aw * t2) + (az * t1 - ax * t3)) - piy
-            ez = apz + ((bvz + aw * t3) + (ax * t2 - ay * t1)) - piz
-            # q_t = q_a ⊗ q_offset.
-            qx = aw * bx + ax * bw + ay * bz - az * by
-            qy = aw * by - ax * bz + ay * bw + az * bx
-            qz = aw * bz + ax * by - ay * bx + az * bw
-            qw = aw * bw - ax * bx - ay * by - az * bz
-            # d = q_t ⊗ q_i⁻¹.
-            dx = qw * cx + qx * cw + qy * cz - qz * cy
-            dy = qw * cy - qx * cz + qy * cw + qz * cx
-            dz = qw * cz + qx * cy - qy * cx + qz * cw
-            dw = qw * cw - qx * cx - qy * cy - qz * cz
-            # log on the shortest arc: q and −q are one rotation, take w ≥ 0.
-            if dw < 0.0:
-                dx, dy, dz, dw = -dx, -dy, -dz, -dw
-            scale = _log_scale((dx * dx + dy * dy) + dz * dz, dw)
-            rx = dx * scale
-            ry = dy * scale
-            rz = dz * scale
-            g = gain[link]
-            gr = gain_rot[link]
-            if model.paper_law:
-                m = (ex * ex + ey * ey) + ez * ez
-                ex, ey, ez = m * ex, m * ey, m * ez
-                m = (rx * rx + ry * ry) + rz * rz
-                rx, ry, rz = m * rx, m * ry, m * rz
-            fx += g * ex
-            fy += g * ey
-            fz += g * ez
-            tx += gr * rx
-            ty += gr * ry
-            tz += gr * rz
+            fx += terms[0, jj]
+            fy += terms[1, jj]
+            fz += terms[2, jj]
+            tx += terms[3, jj]
+            ty += terms[4, jj]
+            tz += terms[5, jj]
         F[i, 0] = fx
         F[i, 1] = fy
         F[i, 2] = fz
@@ -459,9 +570,13 @@ def _add_bend_forces(model: LinkModel, at: Poses, F: Array) -> None:
 
 
 @_jit
-def _forces(model: LinkModel, scene: SceneArrays, at: Poses, out: Wrench) -> None:
-    """Conservative force and torque (no damping) at poses ``at``: links, bending, obstacles."""
-    _link_forces(model, scene.slots, at, out)
+def _forces(
+    model: LinkModel, scene: SceneArrays, at: Poses, out: Wrench, link_poses: Array,
+    link_terms: Array,
+) -> None:  # fmt: skip
+    """Conservative force and torque (no damping) at poses ``at``: links, bending, obstacles
+    (``link_poses``, ``link_terms``: the link loop's scratch, :class:`Scratch`)."""
+    _link_forces(model, scene.slots, at, out, link_poses, link_terms)
     _add_bend_forces(model, at, out.F)
     _add_obstacle_forces(model, scene, at.p, out.F)
 
@@ -544,6 +659,7 @@ def _rk4(
     # A stage's rates: its own velocities and accelerations.
     stage_rate = Rates(v=stage.v, w=stage.w, a=stage_accel.a, alpha=stage_accel.alpha)
     wrench = Wrench(F=scratch.F, tau=scratch.tau)
+    link_poses, link_terms = scratch.link_poses, scratch.link_terms
     # Running sums in RK4's order ((x1 + 2·x2) + 2·x3) + x4, started from stage 1.
     sums = Rates(v=scratch.sum_v, w=scratch.sum_w, a=scratch.sum_a, alpha=scratch.sum_alpha)
     _copy(sums.v, start.v)
@@ -558,7 +674,7 @@ def _rk4(
     for k in range(3):
         if k > 0:
             _advance(start, dt if k == 2 else half, stage_rate, stage)
-        _forces(model, scene, Poses(p=stage.p, q=stage.q), wrench)
+        _forces(model, scene, Poses(p=stage.p, q=stage.q), wrench, link_poses, link_terms)
         _damped(wrench, stage.v, stage.w, damping, stage_accel)
         weight = 1.0 if k == 2 else 2.0
         _accumulate(sums.v, stage.v, weight)
@@ -581,7 +697,7 @@ def _rk4(
         for c in range(4):
             out_q[i, c] = out_q[i, c] / norm
     wrench_new = Wrench(F=out.F, tau=out.tau)
-    _forces(model, scene, Poses(p=new.p, q=new.q), wrench_new)
+    _forces(model, scene, Poses(p=new.p, q=new.q), wrench_new, link_poses, link_terms)
     _damped(wrench_new, new.v, new.w, damping, Accelerations(a=out.a, alpha=out.alpha))
     largest = 0.0
     sum_f = 0.0
@@ -599,7 +715,7 @@ def _rk4(
 
 
 @_jit
-def _scratch(vectors: Array, stage_q: Array) -> Scratch:
+def _scratch(vectors: Array, stage_q: Array, link_poses: Array, link_terms: Array) -> Scratch:
     """Named views of :meth:`Scratch.blocks` (any rows will do, as long as each is used once)."""
     return Scratch(
         stage_p=vectors[0],
@@ -614,6 +730,8 @@ def _scratch(vectors: Array, stage_q: Array) -> Scratch:
         sum_w=vectors[8],
         sum_a=vectors[9],
         sum_alpha=vectors[10],
+        link_poses=link_poses,
+        link_terms=link_terms,
     )
 
 
@@ -632,7 +750,7 @@ def _rk4_step(
     accel: tuple[Any, ...],
     dt: float,
     damping: float,
-    scratch: tuple[Array, Array],
+    scratch: tuple[Array, Array, Array, Array],
     out: tuple[Any, ...],
 ) -> tuple[float, float, float]:
     """:func:`_rk4` from plain tuples of :class:`LinkModel`, :class:`SceneArrays`,
@@ -645,7 +763,7 @@ def _rk4_step(
         Accelerations(*accel),
         dt,
         damping,
-        _scratch(scratch[0], scratch[1]),
+        _scratch(scratch[0], scratch[1], scratch[2], scratch[3]),
         Step(*out),
     )
 
@@ -657,8 +775,11 @@ def _forces_at(
     """:func:`_forces` at new arrays, from plain tuples of :class:`LinkModel`,
     :class:`SceneArrays` and :class:`Poses`."""
     n = at[0].shape[0]
+    links = LinkModel(*model)
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
-    _forces(LinkModel(*model), SceneArrays(*scene), Poses(*at), out)
+    count = links.source.shape[0]
+    _forces(links, SceneArrays(*scene), Poses(*at), out, np.empty((14, count)),
+            np.empty((6, count)))  # fmt: skip
     return out.F, out.tau
 
 
@@ -702,18 +823,24 @@ def _link_model(
     in increasing index within a row: the reference's summation order), the gains computed with
     the reference's expressions (the same values to the bit)."""
     counts = np.bincount(receiver, minlength=n)
+    row_link = np.argsort(receiver, kind="stable").astype(np.intp)
+    gain = _kernel_array(np.where(is_successor, params.k_shape, params.k_ref * psi))
+    gain_rot = _kernel_array(np.where(is_successor, params.k_shape_rot, params.k_ref_rot * psi))
     return LinkModel(
         source=_kernel_array(source, dtype=np.intp),
         offset=_kernel_array(offset),
         row_ptr=np.concatenate(([0], np.cumsum(counts))).astype(np.intp),
-        row_link=np.argsort(receiver, kind="stable").astype(np.intp),
-        gain=_kernel_array(np.where(is_successor, params.k_shape, params.k_ref * psi)),
-        gain_rot=_kernel_array(np.where(is_successor, params.k_shape_rot, params.k_ref_rot * psi)),
+        row_link=row_link,
+        gain=gain,
+        gain_rot=gain_rot,
         paper_law=params.law == "paper",
         k_collision=float(params.k_collision),
         shifted=params.collision_law == "shifted",
         bend=_kernel_array(bend),
         k_bend=float(params.k_bend),
+        row_source=_kernel_array(np.asarray(source)[row_link], dtype=np.intp),
+        row_offset=np.ascontiguousarray(np.asarray(offset, dtype=np.float64)[row_link].T),
+        row_gain=np.ascontiguousarray(np.stack((gain[row_link], gain_rot[row_link]))),
     )
 
 
@@ -737,7 +864,7 @@ class FastKernel:
 
     def __init__(self, links: Links, params: EngineParams) -> None:
         self.model = link_model(links, params)
-        self.scratch = Scratch.blocks(links.n)
+        self.scratch = Scratch.blocks(links.n, links.receiver.size)
         self._solve_work: SolveWork | None = None
         # The plain tuple handed to the entry points (see there), made once.
         self._model = tuple(self.model)
@@ -819,7 +946,7 @@ def _warm_up() -> None:
         out = Step.empty(2)
         norms = _rk4_step(
             tuple(model), tuple(scene), (p, q, zeros, zeros), (zeros, zeros), 0.01, 1.0,
-            Scratch.blocks(2), tuple(out),
+            Scratch.blocks(2, 3), tuple(out),
         )  # fmt: skip
         forces = _forces_at(tuple(model), tuple(scene), (p, q))
         arrays = (*out, *forces)

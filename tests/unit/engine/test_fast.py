@@ -215,3 +215,33 @@ def test_a_swapped_bundle_does_not_compile() -> None:
     with pytest.raises((TypeError, TypingError), match="LinkModel"):
         fast._forces_at(scene, kernel._model, (s.p, s.q))
     assert len(getattr(fast._forces_at, "signatures", ())) == compiled  # nothing for the swap
+
+
+def test_the_written_out_atan_is_numpys_to_two_ulp() -> None:
+    # The link loop's rotation logarithm computes atan in arithmetic (a libm call would keep
+    # the loop from vectorising): over random angles of a unit quaternion's half-angle range,
+    # and at the range reduction's seams, it must be numpy's arctan2 to the last bits.
+    rng = np.random.default_rng(5)
+    seams = [0.0, np.arctan(0.66), np.arctan(2.41421356237309504880), 0.5 * np.pi]
+    angle = np.concatenate((rng.uniform(0.0, 0.5 * np.pi, 20_000), seams, np.nextafter(seams, 1)))
+    s, w = np.sin(angle), np.cos(angle)
+    got = np.array([fast._atan2_positive(a, b) for a, b in zip(s, w, strict=True)])
+    want = np.arctan2(s, w)
+    assert np.all(np.abs(got - want) <= 2.0 * np.spacing(np.maximum(want, np.finfo(float).tiny)))
+
+
+def test_the_rotation_log_is_the_references_on_both_sides_of_the_series() -> None:
+    # log(q) / |v| for small and large angles, branching (the solve) and branch-free (the link
+    # loop): the same function as pose.quat_log's, to rounding.
+    from shared.engine.pose import quat_log
+
+    rng = np.random.default_rng(6)
+    angle = np.concatenate((rng.uniform(0.0, np.pi, 2_000), 10.0 ** rng.uniform(-12, -1, 2_000)))
+    axis = rng.normal(size=(angle.size, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    v, w = axis * np.sin(0.5 * angle)[:, None], np.cos(0.5 * angle)
+    want = quat_log(np.concatenate((v, w[:, None]), axis=1))
+    s2 = np.sum(v * v, axis=1)
+    for scale in (fast._log_scale, fast._log_scale_selected.py_func):
+        got = v * np.array([scale(a, b) for a, b in zip(s2, w, strict=True)])[:, None]
+        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
