@@ -242,6 +242,6 @@ def test_the_rotation_log_is_the_references_on_both_sides_of_the_series() -> Non
     v, w = axis * np.sin(0.5 * angle)[:, None], np.cos(0.5 * angle)
     want = quat_log(np.concatenate((v, w[:, None]), axis=1))
     s2 = np.sum(v * v, axis=1)
-    for scale in (fast._log_scale, fast._log_scale_selected.py_func):
+    for scale in (fast._log_scale, fast._log_scale_selected):
         got = v * np.array([scale(a, b) for a, b in zip(s2, w, strict=True)])[:, None]
         np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
