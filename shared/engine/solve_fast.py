@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from shared.jit import jit as _jit
+from shared.jit import jit_restrict as _jit_restrict
 
 from . import fast
 from .band import (
@@ -55,7 +56,7 @@ from .fast import (
     _copy,
     _exp_scale,
     _kernel_array,
-    _log_scale,
+    _log_scale_selected,
 )
 from .links import build_links
 from .near import BLOCK, near_obstacles
@@ -117,65 +118,103 @@ def _dot(a: Array, b: Array) -> float:
 # -- orientations ------------------------------------------------------------------------------
 
 
-@_jit
-def _inv_jacobian_right_coefficients(x: float, y: float, z: float) -> tuple[float, float]:
-    """``(c, 1 − c·θ²)`` of ``J_r⁻¹(r) = (1 − c·θ²)·I + ½[r]× + c·r·rᵀ`` at the rotation vector
-    r = (x, y, z) [rad]: ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``, its series
-    ``1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600`` below 0.03 rad, where the first dropped term is
-    below 10⁻¹⁹ relative (most links near a rest state: no cos or sin, which cost more than
-    the rest of the link)."""
-    theta2 = (x * x + y * y) + z * z
-    if theta2 < _SERIES_MAX * _SERIES_MAX:
-        c = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
-    else:
-        theta = np.sqrt(theta2)
-        c = 1.0 / theta2 - (1.0 + np.cos(theta)) / (2.0 * theta * np.sin(theta))
-    return c, 1.0 - c * theta2
+# The rotation phase's pass over the links, in three loops as the RK4 step's (fast.py, "The
+# link loop in three passes"): gather each link's orientations in row order, compute its torque
+# and Jacobian terms in a loop LLVM vectorises (jit_restrict; the logarithm and J_r⁻¹'s
+# coefficient without a library call), then add them into the torques and the block band matrix
+# receiver by receiver, in row order. Measured in docs/performance.md ("Direct solver").
 
 
 @_jit
-def _slot_link_rotations(model: LinkModel, slots: Array, n: int, link_q: Array) -> None:
-    """``link_q[l] = q_slot ⊗ q_off`` for every link l from a reference's slot: fixed while the
-    rotation phase turns the samples, so each pass of :func:`_rotation_state` reads it instead
-    of forming it (a quaternion product less per reference link; in a crowded scene two links
-    in three)."""
-    source, offset = model.source, model.offset
-    for link in range(source.shape[0]):
-        j = source[link]
-        if j < n:
-            continue
-        ax, ay, az, aw = slots[j - n, 3], slots[j - n, 4], slots[j - n, 5], slots[j - n, 6]
-        bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
-        link_q[link, 0] = aw * bx + ax * bw + ay * bz - az * by
-        link_q[link, 1] = aw * by - ax * bz + ay * bw + az * bx
-        link_q[link, 2] = aw * bz + ax * by - ay * bx + az * bw
-        link_q[link, 3] = aw * bw - ax * bx - ay * by - az * bz
+def _gather_link_rotations(model: LinkModel, slots: Array, q: Array, rot: Array) -> None:
+    """``rot`` (8, L) in row order: the source's orientation (rows 0–3; a particle's or a
+    reference slot's) and the receiver's inverse, the conjugate (4–7)."""
+    source = model.row_source
+    n = q.shape[0]
+    for i in range(n):
+        for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
+            j = source[jj]
+            if j < n:
+                rot[0, jj], rot[1, jj], rot[2, jj], rot[3, jj] = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
+            else:
+                k = j - n
+                rot[0, jj], rot[1, jj] = slots[k, 3], slots[k, 4]
+                rot[2, jj], rot[3, jj] = slots[k, 5], slots[k, 6]
+            rot[4, jj], rot[5, jj], rot[6, jj], rot[7, jj] = -q[i, 0], -q[i, 1], -q[i, 2], q[i, 3]
+
+
+@_jit_restrict
+def _rotation_link_terms(rot: Array, offset: Array, gains: Array, terms: Array) -> None:
+    """Every link's torque term ``g_rot·r`` (rows 0–2 of ``terms`` (12, L)) and Jacobian term
+    ``g_rot·J_r⁻¹(r)`` (rows 3–11, row-major), ``r = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` on the
+    shortest arc, from :func:`_gather_link_rotations`' ``rot`` and the row-ordered offsets and
+    gains.
+
+    ``J_r⁻¹(r) = (1 − c·θ²)·I + ½[r]× + c·r·rᵀ`` with ``c = 1/θ² − (1 + cos θ)/(2θ sin θ)``,
+    which for the unit quaternion (v, w) of r (|v| = sin(θ/2), w = cos(θ/2)) is
+    ``1/θ² − w/(2θ|v|) = (2 − w·k)/(2k²|v|²)``, k = θ/|v| the logarithm's scale: no cos or
+    sin, which no vectorised loop can call, and one division. Below θ = 0.03 rad
+    (most links near a rest state) its series ``1/12 + θ²/720 + θ⁴/30240 + θ⁶/1209600``, where
+    the first dropped term is below 10⁻¹⁹ relative and the closed form loses digits."""
+    for jj in range(rot.shape[1]):
+        ax, ay, az, aw = rot[0, jj], rot[1, jj], rot[2, jj], rot[3, jj]
+        cx, cy, cz, cw = rot[4, jj], rot[5, jj], rot[6, jj], rot[7, jj]
+        bx, by, bz, bw = offset[3, jj], offset[4, jj], offset[5, jj], offset[6, jj]
+        qx = aw * bx + ax * bw + ay * bz - az * by
+        qy = aw * by - ax * bz + ay * bw + az * bx
+        qz = aw * bz + ax * by - ay * bx + az * bw
+        qw = aw * bw - ax * bx - ay * by - az * bz
+        dx = qw * cx + qx * cw + qy * cz - qz * cy
+        dy = qw * cy - qx * cz + qy * cw + qz * cx
+        dz = qw * cz + qx * cy - qy * cx + qz * cw
+        dw = qw * cw - qx * cx - qy * cy - qz * cz
+        sign = 1.0 if dw >= 0.0 else -1.0
+        dx, dy, dz, dw = sign * dx, sign * dy, sign * dz, sign * dw
+        s2 = (dx * dx + dy * dy) + dz * dz
+        scale = _log_scale_selected(s2, dw)
+        rx, ry, rz = dx * scale, dy * scale, dz * scale
+        theta2 = (rx * rx + ry * ry) + rz * rz
+        series = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
+        # 1/θ² − w/(2θ|v|) with θ = scale·|v|, over one division (nan at rest: not kept).
+        closed = (2.0 - dw * scale) / ((2.0 * scale * scale) * s2)
+        c = series if theta2 < _SERIES_MAX * _SERIES_MAX else closed
+        d = 1.0 - c * theta2
+        g = gains[1, jj]
+        terms[0, jj], terms[1, jj], terms[2, jj] = g * rx, g * ry, g * rz
+        # g·J_r⁻¹(r), the symmetric c·r·rᵀ formed once for both triangles: 24 operations.
+        gd, gc, gh = g * d, g * c, 0.5 * g
+        gcx, gcy, gcz = gc * rx, gc * ry, gc * rz
+        ghx, ghy, ghz = gh * rx, gh * ry, gh * rz
+        sxy, sxz, syz = gcx * ry, gcx * rz, gcy * rz
+        terms[3, jj], terms[4, jj], terms[5, jj] = gd + gcx * rx, sxy - ghz, sxz + ghy
+        terms[6, jj], terms[7, jj], terms[8, jj] = sxy + ghz, gd + gcy * ry, syz - ghx
+        terms[9, jj], terms[10, jj], terms[11, jj] = sxz - ghy, syz + ghx, gd + gcz * rz
 
 
 @_jit
 def _rotation_state(
-    model: LinkModel, link_q: Array, q: Array, tau: Array, blocks: Array
+    model: LinkModel, slots: Array, q: Array, rot: Array, terms: Array, tau: Array, blocks: Array
 ) -> tuple[float, float, float]:
-    """The rotation phase's one pass over the links at orientations ``q`` (n, 4): the torques
+    """The rotation phase's pass over the links at orientations ``q`` (n, 4): the torques
     ``τ_i = Σ_l g_rot,l·r_l`` over receiver i's links into ``tau`` (n, 3) [N·m], −∂τ/∂δ
-    (3n × 3n) into block band storage ``blocks`` (:mod:`.band`). Returns Σ|τ|², the largest
-    |M_ii| and the largest |M_rc − M_cr| within a diagonal block.
+    (3n × 3n) into block band storage ``blocks`` (:mod:`.band`); ``rot`` (8, L) and ``terms``
+    (12, L) its scratch. Returns Σ|τ|², the largest |M_ii| and the largest |M_rc − M_cr|
+    within a diagonal block.
 
-    ``r_l = log(q_src ⊗ q_off ⊗ q_i⁻¹)`` is the link's rotation error, ``q_src ⊗ q_off`` of a
-    link from a reference's slot taken from ``link_q`` (:func:`_slot_link_rotations`). A link l
-    with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source j,
-    ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j) (III-B's torque differentiated on the manifold). One
-    pass rather than one for the errors and one for the Jacobian: each link's error is used
-    where it is computed, and the Jacobian at an accepted step is the next Newton step's, or
-    the minimum test's at the rest state (measured in docs/performance.md).
+    A link l with receiver i adds ``g·J_r⁻¹(r_l)`` to block (i, i) and, from a particle source
+    j, ``−g·J_r⁻¹(r_l)ᵀ`` to block (i, j) (III-B's torque differentiated on the manifold). One
+    pass for the errors and the Jacobian: the Jacobian at an accepted step is the next Newton
+    step's, or the minimum test's at the rest state (measured in docs/performance.md).
 
     A diagonal block's antisymmetric part is ½[τ_i]× (the links' ½[r]× terms summed): away
     from rest the Jacobian is not symmetric, and the asymmetry returned says so without
     :func:`.band.block_is_symmetric` scanning the blocks (:func:`_newton_step`).
     """
+    _gather_link_rotations(model, slots, q, rot)
+    _rotation_link_terms(rot, model.row_offset, model.row_gain, terms)
     n, width = blocks.shape[0], blocks.shape[1]
     reach = width // 2
-    source, offset, gain_rot = model.source, model.offset, model.gain_rot
+    source = model.row_source
     total = 0.0
     largest = 0.0
     asymmetry = 0.0
@@ -185,58 +224,20 @@ def _rotation_state(
             for a in range(3):
                 for e in range(3):
                     row[b, a, e] = 0.0
-        diagonal = row[reach]
-        cx, cy, cz, cw = -q[i, 0], -q[i, 1], -q[i, 2], q[i, 3]
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
+        tx = ty = tz = 0.0
+        # The diagonal block in scalars: summed in registers, stored once.
+        m00 = m01 = m02 = m10 = m11 = m12 = m20 = m21 = m22 = 0.0
         for jj in range(model.row_ptr[i], model.row_ptr[i + 1]):
-            link = model.row_link[jj]
-            # r_l written out here: numba did not inline a helper returning its three
-            # components, and the calls made the phase 1.6× as slow.
-            j = source[link]
-            if j < n:
-                ax, ay, az, aw = q[j, 0], q[j, 1], q[j, 2], q[j, 3]
-                bx, by, bz, bw = offset[link, 3], offset[link, 4], offset[link, 5], offset[link, 6]
-                qx = aw * bx + ax * bw + ay * bz - az * by
-                qy = aw * by - ax * bz + ay * bw + az * bx
-                qz = aw * bz + ax * by - ay * bx + az * bw
-                qw = aw * bw - ax * bx - ay * by - az * bz
-            else:
-                qx, qy, qz, qw = link_q[link, 0], link_q[link, 1], link_q[link, 2], link_q[link, 3]
-            dx = qw * cx + qx * cw + qy * cz - qz * cy
-            dy = qw * cy - qx * cz + qy * cw + qz * cx
-            dz = qw * cz + qx * cy - qy * cx + qz * cw
-            dw = qw * cw - qx * cx - qy * cy - qz * cz
-            if dw < 0.0:
-                dx, dy, dz, dw = -dx, -dy, -dz, -dw
-            scale = _log_scale((dx * dx + dy * dy) + dz * dz, dw)
-            rx, ry, rz = dx * scale, dy * scale, dz * scale
-            g = gain_rot[link]
-            tx += g * rx
-            ty += g * ry
-            tz += g * rz
-            # g·J_r⁻¹(r) entry by entry, in scalars (through a 3×3 scratch array every store
-            # would make LLVM reload what it cannot prove the store left alone), with the
-            # symmetric c·r·rᵀ formed once for both triangles: 24 operations, not 39.
-            c, d = _inv_jacobian_right_coefficients(rx, ry, rz)
-            gd, gc, gh = g * d, g * c, 0.5 * g
-            gcx, gcy, gcz = gc * rx, gc * ry, gc * rz
-            ghx, ghy, ghz = gh * rx, gh * ry, gh * rz
-            sxy, sxz, syz = gcx * ry, gcx * rz, gcy * rz
-            j00, j11, j22 = gd + gcx * rx, gd + gcy * ry, gd + gcz * rz
-            j01, j10 = sxy - ghz, sxy + ghz
-            j02, j20 = sxz + ghy, sxz - ghy
-            j12, j21 = syz - ghx, syz + ghx
-            diagonal[0, 0] += j00
-            diagonal[0, 1] += j01
-            diagonal[0, 2] += j02
-            diagonal[1, 0] += j10
-            diagonal[1, 1] += j11
-            diagonal[1, 2] += j12
-            diagonal[2, 0] += j20
-            diagonal[2, 1] += j21
-            diagonal[2, 2] += j22
+            tx += terms[0, jj]
+            ty += terms[1, jj]
+            tz += terms[2, jj]
+            j00, j01, j02 = terms[3, jj], terms[4, jj], terms[5, jj]
+            j10, j11, j12 = terms[6, jj], terms[7, jj], terms[8, jj]
+            j20, j21, j22 = terms[9, jj], terms[10, jj], terms[11, jj]
+            m00, m01, m02 = m00 + j00, m01 + j01, m02 + j02
+            m10, m11, m12 = m10 + j10, m11 + j11, m12 + j12
+            m20, m21, m22 = m20 + j20, m21 + j21, m22 + j22
+            j = source[jj]
             if j < n:
                 off = row[j - i + reach]  # −g·J_r⁻¹(r)ᵀ
                 off[0, 0] -= j00
@@ -248,6 +249,10 @@ def _rotation_state(
                 off[2, 0] -= j02
                 off[2, 1] -= j12
                 off[2, 2] -= j22
+        diagonal = row[reach]
+        diagonal[0, 0], diagonal[0, 1], diagonal[0, 2] = m00, m01, m02
+        diagonal[1, 0], diagonal[1, 1], diagonal[1, 2] = m10, m11, m12
+        diagonal[2, 0], diagonal[2, 1], diagonal[2, 2] = m20, m21, m22
         tau[i, 0], tau[i, 1], tau[i, 2] = tx, ty, tz
         total += (tx * tx + ty * ty) + tz * tz
         largest = max(largest, abs(diagonal[0, 0]), abs(diagonal[1, 1]), abs(diagonal[2, 2]))
@@ -344,15 +349,14 @@ def _solve_rotations(
     whether the result is a minimum of U with every torque below ``tol``."""
     blocks, inverses, chol, q_new = work.blocks, work.inverses, work.chol, work.q_new
     tau, tau_new, delta = work.vectors[0], work.vectors[1], work.vectors[2]
-    link_q = work.link_q
-    _slot_link_rotations(model, slots, q.shape[0], link_q)
-    merit, largest, asymmetry = _rotation_state(model, link_q, q, tau, blocks)
+    rot, terms = work.link_rot, work.link_terms
+    merit, largest, asymmetry = _rotation_state(model, slots, q, rot, terms, tau, blocks)
     iterations = 0
     while _max_row_norm(tau) > tol and iterations < max_iterations:
         iterations += 1
         _copy(delta, tau)
         if not _newton_step(blocks, delta, inverses, chol, largest, asymmetry):
-            _rotation_state(model, link_q, q, tau_new, blocks)  # the LU overwrote it
+            _rotation_state(model, slots, q, rot, terms, tau_new, blocks)  # the LU overwrote it
             _copy(delta, tau)
             if not _pivoted_step(blocks, delta):
                 break  # singular: nothing holds some rotation, and it is not at rest either
@@ -362,7 +366,9 @@ def _solve_rotations(
         accepted = False
         for _ in range(_MAX_HALVINGS):
             _turn(q, delta, alpha, q_new)
-            merit_new, largest, asymmetry = _rotation_state(model, link_q, q_new, tau_new, blocks)
+            merit_new, largest, asymmetry = _rotation_state(
+                model, slots, q_new, rot, terms, tau_new, blocks
+            )
             if merit_new <= (1.0 - 2.0 * _ARMIJO * alpha) * merit:
                 accepted = True
                 break

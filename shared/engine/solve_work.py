@@ -47,7 +47,8 @@ class SolveWork(NamedTuple):
     chol_band: Array  # (n, R + 1): A's Cholesky factor
     vectors: Array  # (VECTORS, n, 3): torques, forces, steps
     q_new: Array  # (n, 4): a trial of the rotation phase's line search
-    link_q: Array  # (L, 4): q_slot ⊗ q_offset of each link from a reference's slot [xyzw]
+    link_rot: Array  # (8, L): each link's source and inverse receiver orientations, row order
+    link_terms: Array  # (12, L): each link's torque and Jacobian terms, row order
 
     @classmethod
     def empty(cls, n: int, reach: int, links: int) -> SolveWork:
@@ -61,7 +62,8 @@ class SolveWork(NamedTuple):
             chol_band=_touched((n, reach + 1)),
             vectors=_touched((VECTORS, n, 3)),
             q_new=_touched((n, 4)),
-            link_q=_touched((links, 4)),
+            link_rot=_touched((8, links)),
+            link_terms=_touched((12, links)),
         )
 
 
@@ -78,7 +80,8 @@ def fits(work: SolveWork, n: int, reach: int, links: int) -> bool:
         and work.chol_band.shape == (n, reach + 1)
         and (v[0] == VECTORS and v[1] == n and v[2] == 3)
         and work.q_new.shape == (n, 4)
-        and work.link_q.shape == (links, 4)
+        and work.link_rot.shape == (8, links)
+        and work.link_terms.shape == (12, links)
     )
 
 
