@@ -21,6 +21,7 @@ from bench import (
     defaults,
     engine,
     latency,
+    move_latency,
     perception_service,
     recording,
     scale,
@@ -80,6 +81,10 @@ SECTIONS: dict[str, tuple[str, Callable[[argparse.Namespace], list[dict[str, Any
     "perception_service": (
         "the perception service reading a 1280×720 video at 60 fps, 5 markers",
         lambda a: [perception_service.run()],
+    ),
+    "move_latency": (
+        "moved object → converged trajectory, in camera frames (simulated camera, 15 and 30 Hz)",
+        lambda a: move_latency.run(),
     ),
     "obstacles": (
         "obstacle force law and gain, an obstacle across the approach, n = 300",

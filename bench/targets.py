@@ -92,10 +92,6 @@ def _sustained(rows: Rows) -> tuple[str, bool]:
     )
 
 
-def _not_measured(why: str) -> Callable[[Rows], tuple[str, None]]:
-    return lambda rows: (f"— ({why})", None)
-
-
 def _pipeline(rows: Rows) -> tuple[str, bool]:
     row = rows[0]
     figure, met = _at_most(row["ratio_to_detect_markers"], 2.0, "×")
@@ -109,6 +105,18 @@ def _keeps_up(rows: Rows) -> tuple[str, bool]:
     rate, seen = row["poses_per_s"], row["all_5_seen"]
     figure = f"{rate:.3g} poses/s of {row['source_fps']:g} fps, all 5 markers in {100 * seen:.3g} %"
     return figure, rate >= 0.95 * row["source_fps"] and seen >= 0.99
+
+
+def _frames(rows: Rows) -> tuple[str, bool]:
+    """From the first frame that shows a move, at every camera rate measured: the slowest of
+    the moves within 2 frame periods."""
+    parts = [
+        f"{r['max_frames']:.2f} frames at {r['rate_hz']:g} Hz (max {r['max_ms']:.0f} ms, "
+        f"p50 {r['p50_ms']:.0f} ms; {r['answered']} of {r['moves']} moves)"
+        for r in rows
+    ]
+    met = all(r["answered"] == r["moves"] and r["max_frames"] <= 2.0 for r in rows)
+    return "; ".join(parts), met
 
 
 def _long(rows: Rows) -> tuple[str, bool]:
@@ -159,13 +167,7 @@ TARGETS: tuple[Target, ...] = (
     ),
     Target("perception", "whole per-frame pipeline ≤ 2 × detectMarkers alone", _pipeline),
     Target("perception_service", "the service keeps up with a 60 fps source", _keeps_up),
-    Target(
-        "perception",
-        "moved object → converged trajectory ≤ 2 frames",
-        _not_measured(
-            "not in the bench; docs/perception.md, Measured: ~100 ms at 15 Hz, 1.5 frame periods"
-        ),
-    ),
+    Target("move_latency", "moved object → converged trajectory ≤ 2 frames", _frames),
     Target("scale", "60,000 samples (10 min at 100 Hz) well under a second (≤ 0.5 s)", _long),
     Target("scale", "20 references + 20 obstacles ≤ 2 × the 3-reference cost", _crowded),
     Target("versus_dmp", "our adaptation time / Cartesian DMP's ≤ 0.1", _dmp),

@@ -37,3 +37,24 @@ def test_the_pipeline_ratio_is_met_at_two_times_detect_markers() -> None:
     rows[0]["ratio_to_detect_markers"] = 2.01
     verdicts = {v["target"]: v["met"] for v in evaluate("perception", rows)}
     assert verdicts["whole per-frame pipeline ≤ 2 × detectMarkers alone"] == "no"
+
+
+def _moves(max_frames: float, answered: int = 12) -> dict[str, Any]:
+    return {"rate_hz": 15.0, "moves": 12, "answered": answered, "max_frames": max_frames,
+            "max_ms": max_frames / 15.0 * 1e3, "p50_ms": 90.0}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("rows", "met"),
+    [
+        ([_moves(1.6), _moves(1.9)], "yes"),
+        ([_moves(1.6), _moves(2.05)], "no"),  # the slowest move at any rate decides
+        ([_moves(1.2, answered=11)], "no"),  # a move never answered is a miss, not a pass
+    ],
+)
+def test_a_move_is_answered_within_two_frames_at_every_rate(
+    rows: list[dict[str, Any]], met: str
+) -> None:
+    (verdict,) = evaluate("move_latency", rows)
+    assert verdict["met"] == met
+    assert "frames at 15 Hz" in verdict["figure"]
