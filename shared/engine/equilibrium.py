@@ -560,9 +560,7 @@ def solve_equilibrium(
             f"need max_iterations ≥ 1 and tol > 0, got {max_iterations!r} and {tol!r}"
         )
     # Loading (or compiling) the compiled solve is the process's, not this solve's: before t0.
-    # The compiled solve assembles the links' system only; the bending terms (k_bend > 0, a
-    # pentadiagonal position system) are solved by this module's reference implementation.
-    compiled = sim.params.k_bend == 0.0 and sim.kernel is not None
+    compiled = sim.kernel is not None
     kernel = sim.kernel if compiled and solve_fast.available() else None
     # So is the simulation's workspace, made at its first solve and kept (.solve_work).
     work = kernel.solve_work() if kernel is not None else None

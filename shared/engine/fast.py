@@ -73,7 +73,7 @@ from .links import SUCCESSOR, Links
 from .near import BLOCK, near_obstacles
 from .params import EngineParams
 from .potentials import Obstacles
-from .solve_work import SolveWork, link_reach_of
+from .solve_work import SolveWork, solve_reach
 
 Array = NDArray[np.float64]
 
@@ -884,7 +884,7 @@ class FastKernel:
         if self._solve_work is None:
             model = self.model
             n = model.row_ptr.size - 1
-            reach = link_reach_of(model.row_ptr, model.row_link, model.source, n)
+            reach = solve_reach(model.row_ptr, model.row_link, model.source, model.k_bend)
             self._solve_work = SolveWork.empty(n, int(reach), model.source.size)
         return self._solve_work
 

@@ -62,7 +62,7 @@ from .links import build_links
 from .near import BLOCK, near_obstacles
 from .params import EngineParams
 from .potentials import Obstacles
-from .solve_work import SolveWork, fits, link_reach_of
+from .solve_work import SolveWork, fits, link_reach_of, solve_reach
 
 __all__ = ["Solution", "SolveWork", "available", "link_reach", "solve"]
 
@@ -422,6 +422,42 @@ def _position_system(
             rhs[i, 0] += g * (px + (vx + uw * t1) + (uy * t3 - uz * t2))
             rhs[i, 1] += g * (py + (vy + uw * t2) + (uz * t1 - ux * t3))
             rhs[i, 2] += g * (pz + (vz + uw * t3) + (ux * t2 - uy * t1))
+    if model.k_bend != 0.0 and n >= 3:
+        _add_bending_system(model, q, reach, a, rhs)
+
+
+@_jit
+def _add_bending_system(model: LinkModel, q: Array, reach: int, a: Array, rhs: Array) -> None:
+    """Add the bending terms (beyond the paper, docs/algorithm.md "Reach and curvature") to
+    ``F = rhs − A·p``: their energy ``Σ ½·k_bend·|ℓ_c|²``, ``ℓ_c = (p_{c−1} + p_{c+1})/2 − p_c
+    − R(q_c)·δ_c`` over the interior samples c, is quadratic in p for fixed q, so A gains
+    ``k_bend·D₂ᵀD₂`` (pentadiagonal: ``reach`` ≥ 2) and rhs ``k_bend·D₂ᵀ·(R(q_c)·δ_c)``, as the
+    reference's :meth:`.equilibrium._Problem.position_rhs` and ``a_times``."""
+    k = model.k_bend
+    bend = model.bend
+    n = q.shape[0]
+    for c in range(1, n - 1):
+        # D₂'s row c: ½ at c − 1 and c + 1, −1 at c; k·(row)ᵀ(row) into A.
+        weights = (0.5, -1.0, 0.5)
+        for u in range(3):
+            for v in range(3):
+                a[c - 1 + u, (c - 1 + v) - (c - 1 + u) + reach] += k * weights[u] * weights[v]
+        ux, uy, uz, uw = q[c, 0], q[c, 1], q[c, 2], q[c, 3]
+        vx, vy, vz = bend[c, 0], bend[c, 1], bend[c, 2]
+        t1 = 2.0 * (uy * vz - uz * vy)
+        t2 = 2.0 * (uz * vx - ux * vz)
+        t3 = 2.0 * (ux * vy - uy * vx)
+        rx = k * ((vx + uw * t1) + (uy * t3 - uz * t2))
+        ry = k * ((vy + uw * t2) + (uz * t1 - ux * t3))
+        rz = k * ((vz + uw * t3) + (ux * t2 - uy * t1))
+        # D₂ᵀ·r: −r at c, +½r at c ± 1 (ℓ's sign: F = −∇ pulls p_c towards the bend target).
+        rhs[c, 0] -= rx
+        rhs[c, 1] -= ry
+        rhs[c, 2] -= rz
+        for side in (c - 1, c + 1):
+            rhs[side, 0] += 0.5 * rx
+            rhs[side, 1] += 0.5 * ry
+            rhs[side, 2] += 0.5 * rz
 
 
 @_jit
@@ -645,7 +681,7 @@ def _solve(
     scratch = SolveWork(*work)
     p, q = p0.copy(), q0.copy()
     n = p.shape[0]
-    reach = link_reach_of(links.row_ptr, links.row_link, links.source, n)
+    reach = solve_reach(links.row_ptr, links.row_link, links.source, links.k_bend)
     if not fits(scratch, n, reach, links.source.shape[0]):
         raise ValueError("the solve's working arrays do not fit its samples and links")
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
@@ -700,7 +736,8 @@ def solve(
     plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it), in the
     working arrays ``work`` (:meth:`.fast.FastKernel.solve_work`; None: new ones)."""
     if work is None:
-        work = SolveWork.empty(p.shape[0], link_reach(model), model.source.size)
+        reach = solve_reach(model.row_ptr, model.row_link, model.source, model.k_bend)
+        work = SolveWork.empty(p.shape[0], int(reach), model.source.size)
     p_rest, q_rest, F, tau, phases, norms = _solve(
         tuple(model),
         scene,

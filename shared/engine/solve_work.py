@@ -98,3 +98,15 @@ def link_reach_of(row_ptr: NDArray[np.intp], row_link: NDArray[np.intp],
             if j < n:
                 reach = max(reach, abs(j - i))
     return reach
+
+
+@_jit
+def solve_reach(row_ptr: NDArray[np.intp], row_link: NDArray[np.intp],
+                source: NDArray[np.intp], k_bend: float) -> int:  # fmt: skip
+    """The block half-bandwidth of the solve's Newton systems: the links' reach
+    (:func:`link_reach_of`), at least 2 with bending terms, which couple sample i with i ± 2."""
+    n = row_ptr.shape[0] - 1
+    reach = link_reach_of(row_ptr, row_link, source, n)
+    if k_bend != 0.0 and n >= 3:
+        reach = max(reach, 2)
+    return reach

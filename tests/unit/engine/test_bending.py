@@ -173,3 +173,27 @@ def test_psi_from_the_closest_approach_weighs_the_nearest_sample_one() -> None:
         assert weights.max() == pytest.approx(1.0)
         assert held[np.argmax(weights)] == int(np.argmin(dist))
         assert held.size >= printed.reference_links(slot)[0].size
+
+
+@pytest.mark.parametrize("kind", ["moved+start", "moved+obstacle"])
+@pytest.mark.parametrize("k_bend", [1e3, 1e5])
+def test_the_compiled_solve_has_the_bending_terms_of_the_reference(
+    kind: str, k_bend: float
+) -> None:
+    """The compiled solve's pentadiagonal position system is the NumPy solve's, to 1e-9."""
+    demo = _demo(300)
+    scene = _scenes(demo)[kind]
+    found = {}
+    for kernel in ("numba", "numpy"):
+        sim = ParticleSimulation(demo, BENT.with_(k_bend=k_bend, kernel=kernel))
+        assert (sim.kernel is not None) == (kernel == "numba")
+        sim.set_scene(scene)
+        found[kernel] = (solve_equilibrium(sim), sim.state.p.copy(), sim.state.q.copy())
+    (fast, p_fast, q_fast), (ref, p_ref, q_ref) = found["numba"], found["numpy"]
+    assert fast.converged and ref.converged
+    assert np.max(np.abs(p_fast - p_ref)) <= 1e-9
+    assert np.max(quat_angle(q_fast, q_ref)) <= 1e-9
+    plain = ParticleSimulation(demo, BENT.with_(k_bend=0.0))
+    plain.set_scene(scene)
+    solve_equilibrium(plain)
+    assert np.max(np.linalg.norm(plain.state.p - p_fast, axis=1)) > 1e-4  # bending acted
