@@ -385,7 +385,18 @@ def _link_error(poses: Array, offset: Array, jj: int) -> tuple[float, float, flo
     ex = apx + ((bvx + aw * t1) + (ay * t3 - az * t2)) - poses[7, jj]
     ey = apy + ((bvy + aw * t2) + (az * t1 - ax * t3)) - poses[8, jj]
     ez = apz + ((bvz + aw * t3) + (ax * t2 - ay * t1)) - poses[9, jj]
-    # q_t = q_a ⊗ q_offset, then d = q_t ⊗ q_i⁻¹.
+    dx, dy, dz, dw = _link_rotation(ax, ay, az, aw, bx, by, bz, bw, cx, cy, cz, cw)
+    return ex, ey, ez, dx, dy, dz, dw
+
+
+@_jit_inline
+def _link_rotation(
+    ax: float, ay: float, az: float, aw: float, bx: float, by: float, bz: float, bw: float,
+    cx: float, cy: float, cz: float, cw: float,
+) -> tuple[float, float, float, float]:  # fmt: skip
+    """``d = (q_a ⊗ q_b) ⊗ q_c`` on the shortest arc (w ≥ 0): a link's rotation error before
+    its logarithm, with q_a the source's orientation, q_b the offset's and q_c the receiver's
+    inverse. The sign is a select, not a branch, for the vectorised loops that call it."""
     qx = aw * bx + ax * bw + ay * bz - az * by
     qy = aw * by - ax * bz + ay * bw + az * bx
     qz = aw * bz + ax * by - ay * bx + az * bw
@@ -394,9 +405,9 @@ def _link_error(poses: Array, offset: Array, jj: int) -> tuple[float, float, flo
     dy = qw * cy - qx * cz + qy * cw + qz * cx
     dz = qw * cz + qx * cy - qy * cx + qz * cw
     dw = qw * cw - qx * cx - qy * cy - qz * cz
-    # log on the shortest arc: q and −q are one rotation, take w ≥ 0 (a select, not a branch).
+    # log on the shortest arc: q and −q are one rotation, take w ≥ 0.
     sign = 1.0 if dw >= 0.0 else -1.0
-    return ex, ey, ez, sign * dx, sign * dy, sign * dz, sign * dw
+    return sign * dx, sign * dy, sign * dz, sign * dw
 
 
 @_jit_inline

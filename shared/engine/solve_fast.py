@@ -56,6 +56,7 @@ from .fast import (
     _copy,
     _exp_scale,
     _kernel_array,
+    _link_rotation,
     _log_scale_selected,
 )
 from .links import build_links
@@ -160,16 +161,7 @@ def _rotation_link_terms(rot: Array, offset: Array, gains: Array, terms: Array) 
         ax, ay, az, aw = rot[0, jj], rot[1, jj], rot[2, jj], rot[3, jj]
         cx, cy, cz, cw = rot[4, jj], rot[5, jj], rot[6, jj], rot[7, jj]
         bx, by, bz, bw = offset[3, jj], offset[4, jj], offset[5, jj], offset[6, jj]
-        qx = aw * bx + ax * bw + ay * bz - az * by
-        qy = aw * by - ax * bz + ay * bw + az * bx
-        qz = aw * bz + ax * by - ay * bx + az * bw
-        qw = aw * bw - ax * bx - ay * by - az * bz
-        dx = qw * cx + qx * cw + qy * cz - qz * cy
-        dy = qw * cy - qx * cz + qy * cw + qz * cx
-        dz = qw * cz + qx * cy - qy * cx + qz * cw
-        dw = qw * cw - qx * cx - qy * cy - qz * cz
-        sign = 1.0 if dw >= 0.0 else -1.0
-        dx, dy, dz, dw = sign * dx, sign * dy, sign * dz, sign * dw
+        dx, dy, dz, dw = _link_rotation(ax, ay, az, aw, bx, by, bz, bw, cx, cy, cz, cw)
         s2 = (dx * dx + dy * dy) + dz * dz
         scale = _log_scale_selected(s2, dw)
         rx, ry, rz = dx * scale, dy * scale, dz * scale
