@@ -115,7 +115,7 @@ def _frames(rows: Rows) -> tuple[str, bool]:
         f"p50 {r['p50_ms']:.0f} ms; {r['answered']} of {r['moves']} moves)"
         for r in rows
     ]
-    met = all(r["answered"] == r["moves"] and r["max_frames"] <= 2.0 for r in rows)
+    met = bool(rows) and all(r["answered"] == r["moves"] and r["max_frames"] <= 2.0 for r in rows)
     return "; ".join(parts), met
 
 

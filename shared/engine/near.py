@@ -24,8 +24,8 @@ from shared.jit import jit as _jit
 
 Array = NDArray[np.float64]
 
-#: The box is near a little beyond 2R: the energy tests d = √d² < 2R rather than d² < (2R)²,
-#: which may differ by a rounding at the boundary.
+#: The box counts as near a little beyond 2R: a margin against a rounding at the boundary, should
+#: a loop test d = √d² < 2R rather than d² < (2R)² (today all test d²).
 _MARGIN = 1.0 + 1e-9
 
 #: Samples per bounding box: small enough that a box stays near its stretch of the path, large

@@ -230,7 +230,11 @@ def _rotation_state(
             m10, m11, m12 = m10 + j10, m11 + j11, m12 + j12
             m20, m21, m22 = m20 + j20, m21 + j21, m22 + j22
             j = source[jj]
-            if j < n:
+            if j == i:  # a link from a sample to itself: its −g·J_r⁻¹(r)ᵀ is on the diagonal
+                m00, m01, m02 = m00 - j00, m01 - j10, m02 - j20
+                m10, m11, m12 = m10 - j01, m11 - j11, m12 - j21
+                m20, m21, m22 = m20 - j02, m21 - j12, m22 - j22
+            elif j < n:
                 off = row[j - i + reach]  # −g·J_r⁻¹(r)ᵀ
                 off[0, 0] -= j00
                 off[0, 1] -= j10

@@ -23,12 +23,14 @@ from .simulation import prepare_kernels
 
 #: Each kernel module and the kernel modules whose functions it compiles into its own: numba keys
 #: a cache entry by the stamp of its own file only, so a caller's entry would outlive an edit of
-#: its callee's file (the old callee stays inlined in it).
+#: its callee's file (the old callee stays inlined in it). ``jit`` (shared/jit.py) is everyone's:
+#: its compile options (the error model, the noalias pipeline) are not part of numba's key.
 CALLEES = {
-    "fast": ("near",),
-    "band": ("fast", "near"),
-    "solve_work": ("band",),
-    "solve_fast": ("fast", "band", "solve_work", "near"),
+    "near": ("jit",),
+    "band": ("jit",),
+    "solve_work": ("band", "jit"),
+    "fast": ("near", "jit"),
+    "solve_fast": ("fast", "band", "solve_work", "near", "jit"),
 }
 
 
@@ -44,9 +46,12 @@ def _cache_dir(module: ModuleType) -> Path | None:
 def drop_stale_caches() -> list[Path]:
     """Delete the cache entries of a kernel module older than a file it calls into (see
     :data:`CALLEES`), so that the next load compiles them again; returns what was deleted."""
+    import shared.jit
+
     from . import band, fast, near, solve_fast, solve_work
 
     modules: dict[str, ModuleType] = {
+        "jit": shared.jit,
         "near": near,
         "fast": fast,
         "band": band,

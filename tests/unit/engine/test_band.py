@@ -168,7 +168,8 @@ def test_the_tridiagonal_cholesky_is_the_banded_one_to_the_bit(seed: int) -> Non
     rng = np.random.default_rng(70 + seed)
     dense = _random_band(50, 1, rng)
     dense = dense + dense.T + 10.0 * np.eye(50)
-    dense[7, 6] *= 1e-110  # a factor entry below the flushing threshold: flushed alike
+    dense[7, 6] *= 1e-110  # a factor entry below the flushing threshold: flushed alike (the
+    dense[6, 7] *= 1e-110  # factor reads the symmetric part: both triangles)
     m = _band(dense, 1)
     banded, tridiagonal = np.zeros((50, 2)), np.zeros((50, 2))  # L[0, −1] is never written
     assert cholesky_factor_banded(m, 1, 0.25, banded)

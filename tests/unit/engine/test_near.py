@@ -38,8 +38,8 @@ def test_an_obstacle_left_out_acts_on_no_sample_of_the_block(seed: int) -> None:
         reached = near_obstacles(p, start, stop, centre, radius, near)
         assert reached == bool(near.any())
         diff = p[start:stop, None, :] - centre[None, :, :]
-        # The loops' own tests, as they are written: d² < (2R)² (forces, Jacobian) and
-        # d = √d² < 2R (energy).
+        # The loops' own test, d² < (2R)², and the same in distance, d = √d² < 2R (a rounding
+        # apart at the boundary).
         d2 = np.maximum((diff[..., 0] ** 2 + diff[..., 1] ** 2) + diff[..., 2] ** 2, 1e-12)
         cutoff = 2.0 * radius
         acts = (d2 < cutoff**2) | (np.sqrt(d2) < cutoff)

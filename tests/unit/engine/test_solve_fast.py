@@ -83,13 +83,17 @@ def test_links_that_reach_further_widen_the_band(monkeypatch: pytest.MonkeyPatch
     assert np.max(quat_angle(solved.state.q, simulated.state.q)) <= 1e-6
 
 
-def test_a_kept_workspace_solves_as_fresh_arrays_do() -> None:
+@pytest.mark.parametrize("k_bend", [0.0, 1e3])
+def test_a_kept_workspace_solves_as_fresh_arrays_do(k_bend: float) -> None:
     # The kernel keeps the solve's working arrays between solves (shared/engine/solve_work.py):
-    # what an earlier solve left in them must not reach a later one.
+    # nothing a solve reads may come from before it. The kept arrays start as NaN, fresh ones
+    # as zeros: a read of an unwritten entry shows either way.
     demo = pick_and_place(150)
-    sim = ParticleSimulation(demo)
+    sim = ParticleSimulation(demo, EngineParams(k_bend=k_bend))
     assert sim.kernel is not None
     kernel = sim.kernel
+    for array in kernel.solve_work():
+        array.fill(np.nan)
     start_p, start_q = demo.poses[:, :3].copy(), demo.poses[:, 3:].copy()
     solutions = []
     for kind in ("moved+start", "obstacle", "moved+start"):
