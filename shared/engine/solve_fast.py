@@ -665,6 +665,31 @@ def _norms(x: Array) -> tuple[float, float]:
 
 
 @_jit
+def _rotation_work(links: LinkModel, work: SolveWork) -> SolveWork:
+    """``work`` with its block matrix and factor as the rotation phase's, of the links' own
+    reach: the bending terms widen only the position system (to 2), and the rotations keep the
+    written-out tridiagonal block LU (:func:`.band.block_lu_factor_tridiagonal`). Views of the
+    first entries of the same arrays, which the position phase then overwrites."""
+    n = work.blocks.shape[0]
+    reach = link_reach_of(links.row_ptr, links.row_link, links.source, n)
+    if work.blocks.shape[1] == 2 * reach + 1:
+        return work
+    blocks = work.blocks.reshape(-1)[: n * (2 * reach + 1) * 9].reshape((n, 2 * reach + 1, 3, 3))
+    chol = work.chol.reshape(-1)[: n * (reach + 1) * 9].reshape((n, reach + 1, 3, 3))
+    return SolveWork(
+        blocks=blocks,
+        inverses=work.inverses,
+        chol=chol,
+        band=work.band,
+        chol_band=work.chol_band,
+        vectors=work.vectors,
+        q_new=work.q_new,
+        link_rot=work.link_rot,
+        link_terms=work.link_terms,
+    )
+
+
+@_jit
 def _solve(
     model: tuple[Any, ...], scene: tuple[Any, ...], p0: Array, q0: Array, max_iterations: int,
     tol: float, work: tuple[Any, ...],
@@ -685,7 +710,7 @@ def _solve(
     # and the forces are the links' (linear in p for that q) plus the obstacles', so these are
     # the forces the RK4 step would evaluate there, to rounding (a force evaluation less).
     rot_iterations, rot_ok = _solve_rotations(
-        links, arrays.slots, q, max_iterations, tol, scratch, out.tau
+        links, arrays.slots, q, max_iterations, tol, _rotation_work(links, scratch), out.tau
     )
     pos_iterations, pos_ok = _solve_positions(
         links, arrays, p, q, reach, max_iterations, tol, scratch, out.F
