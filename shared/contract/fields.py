@@ -154,6 +154,14 @@ def flag(value: Any, path: str) -> bool:
     return bool(value)
 
 
+def _brief(exc: Exception, longest: int = 120) -> str:
+    """``exc``'s message on one line, cut at ``longest`` characters: numpy's quotes the value it
+    failed on, which a sender can make as long as a payload allows (a fuzzed 4 KB string once
+    made a 4,195-character error line)."""
+    message = " ".join(str(exc).split())
+    return message if len(message) <= longest else message[: longest - 1] + "…"
+
+
 def array(
     value: Any, path: str, shape: tuple[int | None, ...], *, allow_nan: bool = False
 ) -> Array:
@@ -165,7 +173,7 @@ def array(
     try:
         arr = np.array(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InvalidMessage(f"{path}: not an array of numbers ({exc})") from None
+        raise InvalidMessage(f"{path}: not an array of numbers ({_brief(exc)})") from None
     if arr.ndim != len(shape) or any(
         want is not None and got != want for got, want in zip(arr.shape, shape, strict=True)
     ):

@@ -196,6 +196,9 @@ def known_attacks(schema: str | None) -> Iterator[bytes]:
         _wire(DemoRef.SCHEMA, {"name": "pick\x00place"}),
         _wire(DemoRef.SCHEMA, {"name": "a\u202eb"}),
         _wire(tag, {"name": "../../etc/passwd", "times": [0, 1], "poses": [UNIT.tolist()] * 2}),
+        # A long string where numbers belong: numpy's error quotes it (the soak's fuzzing found
+        # a 4,195-character error line this way).
+        _wire(tag, {"name": "x", "times": "x" * 5000, "poses": "x" * 5000, "gripper": "x" * 5000}),
     )  # fmt: skip
 
 

@@ -193,3 +193,13 @@ def test_encode_refuses_what_decode_would_refuse() -> None:
         InvalidMessage, match=r"pbd.demonstration/1: encoded size \d+ bytes exceeds"
     ):
         encode(too_big)
+
+
+def test_a_long_string_for_an_array_gives_a_short_error() -> None:
+    # numpy's conversion error quotes the string it failed on: the error line must not grow with
+    # the payload (found by the soak's fuzzing, a 4 KB string in a trajectory's gripper).
+    payload = wire(demo_body(gripper="x" * 5000))
+    expect_error(payload, r"gripper: not an array of numbers \(could not convert")
+    with pytest.raises(DecodeError) as info:
+        decode(payload, DemonstrationMsg)
+    assert len(str(info.value)) < 300
