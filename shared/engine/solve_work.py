@@ -37,8 +37,8 @@ def _touched(shape: tuple[int, ...]) -> Array:
 
 
 class SolveWork(NamedTuple):
-    """The working arrays of a solve of ``n`` samples whose links reach ``R`` samples along the
-    chain (:func:`link_reach_of`); the solve writes each before reading it."""
+    """The working arrays of a solve of ``n`` samples and ``L`` links, ``R`` the half-bandwidth
+    of its Newton systems (:func:`solve_reach`); the solve writes each before reading it."""
 
     blocks: Array  # (n, 2R + 1, 3, 3): a Newton system's block band matrix (both phases)
     inverses: Array  # (n, 3, 3): block LU's inverses of U's diagonal blocks
@@ -52,7 +52,7 @@ class SolveWork(NamedTuple):
 
     @classmethod
     def empty(cls, n: int, reach: int, links: int) -> SolveWork:
-        """Arrays for ``n`` samples and ``links`` links reaching ``reach`` ≥ 1 samples, their
+        """Arrays for ``n`` samples, ``links`` links and half-bandwidth ``reach`` ≥ 1, their
         pages touched (zeros): the page faults are taken here, not by the first solve."""
         return cls(
             blocks=_touched((n, 2 * reach + 1, 3, 3)),
