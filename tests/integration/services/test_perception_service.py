@@ -168,8 +168,15 @@ def test_published_poses_match_the_simulated_world(perception: Perception, watch
     radii = {r.id: r.radius for r in scene.references}
     assert radii == {"cup": 0.045, "tray": 0.06, "box": 0.07}  # from the marker map
     assert scene.source_time <= time.time()
-    wait_until(lambda: bool(watch.poses), 5.0, "reference poses")
-    _, last = watch.poses[-1]
+    # The poses of the frame that confirmed the move, or a later one. Not simply the newest
+    # received: the two topics are not ordered, and the frame before it (the move seen once,
+    # not yet confirmed) reports the moved objects as not seen.
+    def confirmed() -> list[ReferencePoses]:
+        with watch.lock:
+            return [m for _, m in watch.poses if m.source_time >= scene.source_time]
+
+    wait_until(lambda: bool(confirmed()), 5.0, "reference poses of the confirming frame")
+    last = confirmed()[0]
     assert {o.id: o.seen for o in last.observations} == {"cup": True, "tray": True, "box": True}
     for obs in last.observations:
         if obs.id == "box":
