@@ -168,6 +168,7 @@ def test_published_poses_match_the_simulated_world(perception: Perception, watch
     radii = {r.id: r.radius for r in scene.references}
     assert radii == {"cup": 0.045, "tray": 0.06, "box": 0.07}  # from the marker map
     assert scene.source_time <= time.time()
+
     # The poses of the frame that confirmed the move, or a later one. Not simply the newest
     # received: the two topics are not ordered, and the frame before it (the move seen once,
     # not yet confirmed) reports the moved objects as not seen.
