@@ -40,8 +40,7 @@ def first_load(cache: Path, tmp: Path) -> dict[str, Any]:
     """One fresh engine with numba cache directory ``cache``: its start and its first load."""
     demo = pick_and_place(300)
     with services(tmp, env={"NUMBA_CACHE_DIR": str(cache)}, stop_timeout_s=10.0) as cell:
-        cell.start("hub", "--listen", cell.endpoint)
-        cell.start("demostore", "--db", str(tmp / "demos.sqlite"), "--connect", cell.endpoint)
+        cell.start_store()
         with zenoh.open(load_config("client", connect=(cell.endpoint,))) as session:
             wait_for_token(session, TOPICS.alive("demostore"), PATIENCE_S)
             ref = request(session, TOPICS.demostore("put"), demonstration_to_msg(demo), DemoRef)

@@ -24,12 +24,11 @@ import numpy as np
 import psutil
 import zenoh
 
-from bench.stack import Cell, services
+from bench.stack import Cell, load, services
 from shared.contract.codec import decode, encode
 from shared.contract.convert import demonstration_to_msg
-from shared.contract.demostore_api import DemoRef
 from shared.contract.messages import AdaptedTrajectory, ReferenceEntry, SceneUpdate
-from shared.contract.session import has_subscribers, load_config, request, wait_for_token
+from shared.contract.session import has_subscribers, load_config, wait_for_token
 from shared.contract.topics import Topics
 from shared.engine.examples import moved_target_scene, pick_and_place
 
@@ -39,8 +38,7 @@ TOPICS = Topics()
 def _stack(cell: Cell) -> None:
     """The hub, the store and the engine in its default ``solve`` mode, with its state file as
     ``make up`` runs it (the engine writes the newest scene to it)."""
-    cell.start("hub", "--listen", cell.endpoint)
-    cell.start("demostore", "--db", str(cell.tmp / "demos.sqlite"), "--connect", cell.endpoint)
+    cell.start_store()
     state = str(cell.tmp / "engine.state")
     cell.start("engine", "--connect", cell.endpoint, "--mode", "solve", "--state", state)
 
@@ -124,8 +122,7 @@ def run(
         with zenoh.open(config) as session:
             for name in ("demostore", "engine"):
                 wait_for_token(session, TOPICS.alive(name), 30.0)
-            ref = request(session, TOPICS.demostore("put"), demonstration_to_msg(demo), DemoRef)
-            request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, 30.0)
+            load(session, demonstration_to_msg(demo))
             answers = _Answers()
             sub = session.declare_subscriber(TOPICS.adapted_trajectory(), answers)
             pub = session.declare_publisher(TOPICS.scene_update())

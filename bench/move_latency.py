@@ -29,10 +29,9 @@ import numpy as np
 import zenoh
 from scipy.spatial.transform import Rotation
 
-from bench.stack import REPO, Cell, services
+from bench.stack import REPO, Cell, load, services
 from shared.contract.codec import decode
 from shared.contract.convert import demonstration_to_msg
-from shared.contract.demostore_api import DemoRef
 from shared.contract.messages import AdaptedTrajectory, ReferenceEntry, ReferencePoses, SceneUpdate
 from shared.contract.session import load_config, request, wait_for_token
 from shared.contract.topics import Topics
@@ -89,8 +88,7 @@ class _Watch:
 
 
 def _stack(cell: Cell, rate_hz: float) -> None:
-    cell.start("hub", "--listen", cell.endpoint)
-    cell.start("demostore", "--db", str(cell.tmp / "demos.sqlite"), "--connect", cell.endpoint)
+    cell.start_store()
     cell.start("engine", "--connect", cell.endpoint, "--mode", "solve")
     cell.start("perception", "--connect", cell.endpoint, "--rate-hz", f"{rate_hz:g}")
 
@@ -109,9 +107,7 @@ def measure(rate_hz: float, moves: int = 12) -> dict[str, Any]:
         with zenoh.open(load_config("client", connect=(cell.endpoint,))) as session:
             for name in ("demostore", "engine", "perception", "simworld"):
                 wait_for_token(session, TOPICS.alive(name), 60.0)
-            demo = demonstration_to_msg(read_demonstration(EXAMPLE))
-            ref = request(session, TOPICS.demostore("put"), demo, DemoRef)
-            request(session, TOPICS.engine_load(), DemoRef(ref.name), DemoRef, 30.0)
+            load(session, demonstration_to_msg(read_demonstration(EXAMPLE)))
             watch = _Watch()
             subs = [
                 session.declare_subscriber(TOPICS.reference_poses(), watch.frame),

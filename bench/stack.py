@@ -3,7 +3,8 @@
 ``with services(tmp) as cell: cell.start("hub", "--listen", cell.endpoint)`` starts each service
 as ``python -m services.NAME`` from the project root, its output in ``tmp/NAME.log``, without
 Rerun recordings; leaving the block stops them one by one with SIGINT (the last started first),
-killing one that has not ended 5 s later.
+killing one that has not ended 5 s later. :func:`load` stores a demonstration and loads it into
+the engine.
 """
 
 from __future__ import annotations
@@ -16,7 +17,13 @@ import sys
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 
+import zenoh
+
 from bench.ports import free_port
+from shared.contract.demostore_api import DemoRef
+from shared.contract.messages import DemonstrationMsg
+from shared.contract.session import request
+from shared.contract.topics import Topics
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -48,6 +55,12 @@ class Cell:
         self.procs[name] = proc
         return proc
 
+    def start_store(self) -> None:
+        """The hub, listening on :attr:`endpoint`, and the demonstration store on a fresh SQLite
+        file in :attr:`tmp`: what every bench that loads a demonstration starts first."""
+        self.start("hub", "--listen", self.endpoint)
+        self.start("demostore", "--db", str(self.tmp / "demos.sqlite"), "--connect", self.endpoint)
+
     def log(self, name: str) -> str:
         """What service ``name`` has written so far."""
         return (self.tmp / f"{name}.log").read_text(encoding="utf-8", errors="replace")
@@ -76,3 +89,11 @@ def services(
         yield cell
     finally:
         cell.stop()
+
+
+def load(session: zenoh.Session, demo: DemonstrationMsg, timeout_s: float = 30.0) -> DemoRef:
+    """Put ``demo`` into the store and load it into the engine; the stored reference."""
+    topics = Topics()
+    ref = request(session, topics.demostore("put"), demo, DemoRef)
+    request(session, topics.engine_load(), DemoRef(ref.name), DemoRef, timeout_s)
+    return ref

@@ -23,10 +23,11 @@ The maths is the reference's, operation for operation, so that the two agree to 
   afterwards, as ``forces()`` does;
 - no fast-math: LLVM may then neither reassociate nor contract into FMAs, so each ``+`` and ``·``
   rounds as numpy's does.
-Only atan2, sin and cos differ: libm's or a Taylor series cut below rounding for small arguments
-(:func:`_log_scale`, :func:`_exp_scale`), against numpy's own implementations; both are within an
-ulp or two of the true value, so the two kernels agree to ~1e-15 after hundreds of steps, not
-bitwise (tests/unit/engine/test_fast.py checks 1e-9).
+Only atan2, sin and cos differ: a Taylor series cut below rounding for small arguments, else
+Cephes' rational atan written out (:func:`_log_scale`) or libm's sin and cos (:func:`_exp_scale`),
+against numpy's own implementations; all are within an ulp or two of the true value, so the two
+kernels agree to ~1e-15 after hundreds of steps, not bitwise (tests/unit/engine/test_fast.py
+checks 1e-9).
 
 Arguments travel in named bundles, the constant part apart from the changing ones as in
 Pinocchio's Model/Data split: :class:`LinkModel` (the links and force laws of one demonstration
@@ -58,7 +59,6 @@ from __future__ import annotations
 
 import functools
 import logging
-import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -73,15 +73,14 @@ from .links import SUCCESSOR, Links
 from .near import BLOCK, near_obstacles
 from .params import EngineParams
 from .potentials import Obstacles
-from .solve_work import SolveWork, solve_reach
+from .solve_work import SolveWork
 
 Array = NDArray[np.float64]
 
 logger = logging.getLogger(__name__)
 
-# The same constants as :mod:`.pose` and :mod:`.potentials` (not imported: numba freezes globals
-# at compile time, and an explicit literal shows what the compiled code uses).
-_SMALL_ANGLE = 1e-8
+# The same constant as :mod:`.potentials` (not imported: numba freezes globals at compile time,
+# and an explicit literal shows what the compiled code uses).
 _MIN_OBSTACLE_D2 = 1e-12
 
 # -- bundles ----------------------------------------------------------------------------------
@@ -259,7 +258,8 @@ _SINCOS_SERIES_MAX = 0.03  # θ/2, first dropped terms (θ/2)¹⁰/10! and /11! 
 
 @_jit
 def _series_log_scale(s2: float, w: float) -> float:
-    """:func:`_log_scale` by the series of atan(x)/x, x = s/w, right for s < 0.03·w only."""
+    """:func:`_log_scale` by the series of atan(x)/x, x = s/w, right for s < 0.03·w only: from
+    s² and with one division (no square root, no second division in a link's chain)."""
     inv_w = 1.0 / w
     x2 = s2 * (inv_w * inv_w)
     # atan(x)/x = 1 − x²/3 + x⁴/5 − x⁶/7 + x⁸/9 − x¹⁰/11
@@ -290,26 +290,15 @@ def _atan2_positive(s: float, w: float) -> float:
     return base + ((x + x * (z * p / q)) + extra)
 
 
-@_jit
+@_jit_inline
 def _log_scale(s2: float, w: float) -> float:
     """``angle / s`` with ``angle = 2·atan2(s, w)``, for the squared norm ``s2 = s²`` of a unit
     quaternion's vector part and its ``w`` ≥ 0 (:func:`.pose.quat_log`); 2/w at s = 0, as there.
-    The series of atan(x)/x, x = s/w, below x = 0.03 (nearly every link near a rest state: from
-    s² and with one division, no square root), :func:`_atan2_positive` above; 2/w itself below
-    s = 1e-8 (a link at rest, most links of a chain a scene change left unbent)."""
-    if s2 <= _SMALL_ANGLE * _SMALL_ANGLE:
-        return 2.0 / w
-    if s2 < _ATAN_SERIES_MAX2 * (w * w):
-        return _series_log_scale(s2, w)
-    s = math.sqrt(s2)
-    return (2.0 * _atan2_positive(s, w)) / s
 
-
-@_jit_inline
-def _log_scale_selected(s2: float, w: float) -> float:
-    """:func:`_log_scale` without a branch, for a loop that is to vectorise: both ways are
-    computed and a select keeps one (the general one is nan at s = 0, where the series is
-    kept)."""
+    The series of atan(x)/x, x = s/w, below x = 0.03 (nearly every link near a rest state), and
+    :func:`_atan2_positive` above; without a branch, for the link loops that are to vectorise:
+    both are computed and a select keeps one (the general one is nan at s = 0, where the series
+    is kept)."""
     series = _series_log_scale(s2, w)
     s = np.sqrt(s2)
     general = (2.0 * _atan2_positive(s, w)) / s
@@ -339,7 +328,7 @@ def _exp_scale(theta: float) -> tuple[float, float]:
 # force and torque terms in a loop of independent iterations over those arrays, compiled with
 # its arrays declared non-overlapping (shared.jit.jit_restrict: without it LLVM gives up on the
 # overlap checks that two dozen streams would need); (3) sum each receiver's terms in row order,
-# the reference's order. The rotation error's logarithm is branch-free (_log_scale_selected), its
+# the reference's order. The rotation error's logarithm is branch-free (_log_scale), its
 # atan written out: libm's is a call, which no loop around it can vectorise. Measured at
 # n = 1,000 (docs/performance.md, "RK4 simulation"): the link forces 62 → 42 µs (the gather
 # 17 µs, the terms 20 µs, the sums 5 µs), the RK4 step 339 → 265 µs.
@@ -430,7 +419,7 @@ def _link_terms(poses: Array, offset: Array, gains: Array, paper_law: bool, term
     ``poses`` (:func:`_gather_link_poses`) and the row-ordered offsets and gains."""
     for jj in range(poses.shape[1]):
         ex, ey, ez, dx, dy, dz, dw = _link_error(poses, offset, jj)
-        scale = _log_scale_selected((dx * dx + dy * dy) + dz * dz, dw)
+        scale = _log_scale((dx * dx + dy * dy) + dz * dz, dw)
         fx, fy, fz, tx, ty, tz = _link_terms_of(
             ex, ey, ez, dx * scale, dy * scale, dz * scale, gains[0, jj], gains[1, jj], paper_law
         )
@@ -477,11 +466,11 @@ def _link_forces(
 
 @_jit
 def _add_obstacle_forces(
-    model: LinkModel, scene: SceneArrays, p: Array, F: Array
+    model: LinkModel, scene: SceneArrays, p: Array, F: Array, with_energy: bool
 ) -> tuple[float, bool]:
     """Add the repulsion of the obstacles acting on each sample now (III-B, III-C) to ``F``;
-    return their potential Σφ_c [J] and whether any acts (the direct solve's line search and
-    Newton system need both at the same positions; the step ignores them).
+    return their potential Σφ_c [J] (0 unless ``with_energy``: the direct solve's line search
+    needs it, the RK4 step does not) and whether any acts (the solve's Newton system).
 
     Magnitude ``k/d`` (printed) or ``k·(1/d − 1/(2R))`` (shifted) while ``d < 2R``, as
     :func:`.potentials.obstacle_forces`; the per-sample sum is formed first, then added, as there.
@@ -515,14 +504,15 @@ def _add_obstacle_forces(
                 cutoff = 2.0 * obs_radius[o]
                 if candidate[i, o] and d2 < cutoff * cutoff:
                     acting = True
-                    d = np.sqrt(d2)
-                    ratio = d / cutoff
-                    phi = -np.log(ratio)
                     scale = k_collision / d2
                     if model.shifted:
-                        scale = scale - k_collision / (d * cutoff)
-                        phi = phi + ratio - 1.0
-                    energy += k_collision * phi
+                        scale = scale - k_collision / (np.sqrt(d2) * cutoff)
+                    if with_energy:
+                        ratio = np.sqrt(d2) / cutoff
+                        phi = -np.log(ratio)
+                        if model.shifted:
+                            phi = phi + ratio - 1.0
+                        energy += k_collision * phi
                     sx += dx * scale
                     sy += dy * scale
                     sz += dz * scale
@@ -589,7 +579,7 @@ def _forces(
     (``link_poses``, ``link_terms``: the link loop's scratch, :class:`Scratch`)."""
     _link_forces(model, scene.slots, at, out, link_poses, link_terms)
     _add_bend_forces(model, at, out.F)
-    _add_obstacle_forces(model, scene, at.p, out.F)
+    _add_obstacle_forces(model, scene, at.p, out.F, False)
 
 
 @_jit
@@ -894,9 +884,7 @@ class FastKernel:
         made at the first call and kept (~0.7 MB at n = 1,000, ~70 MB at n = 100,000)."""
         if self._solve_work is None:
             model = self.model
-            n = model.row_ptr.size - 1
-            reach = solve_reach(model.row_ptr, model.row_link, model.source, model.k_bend)
-            self._solve_work = SolveWork.empty(n, int(reach), model.source.size)
+            self._solve_work = SolveWork.for_links(model.row_ptr, model.row_source, model.k_bend)
         return self._solve_work
 
     def forces(self, p: Array, q: Array, slots: Array, obstacles: Obstacles) -> Wrench:

@@ -57,7 +57,7 @@ from .fast import (
     _exp_scale,
     _kernel_array,
     _link_rotation,
-    _log_scale_selected,
+    _log_scale,
 )
 from .links import build_links
 from .near import BLOCK, near_obstacles
@@ -163,7 +163,7 @@ def _rotation_link_terms(rot: Array, offset: Array, gains: Array, terms: Array) 
         bx, by, bz, bw = offset[3, jj], offset[4, jj], offset[5, jj], offset[6, jj]
         dx, dy, dz, dw = _link_rotation(ax, ay, az, aw, bx, by, bz, bw, cx, cy, cz, cw)
         s2 = (dx * dx + dy * dy) + dz * dz
-        scale = _log_scale_selected(s2, dw)
+        scale = _log_scale(s2, dw)
         rx, ry, rz = dx * scale, dy * scale, dz * scale
         theta2 = (rx * rx + ry * ry) + rz * rz
         series = 1.0 / 12.0 + theta2 * (1.0 / 720.0 + theta2 * (1.0 / 30240.0 + theta2 / 1209600.0))
@@ -587,7 +587,7 @@ def _solve_positions(
     _band_times(a, reach, p, f_links)
     _subtract_from(rhs, f_links)
     _copy(force, f_links)
-    phi, acting = _add_obstacle_forces(model, scene, p, force)
+    phi, acting = _add_obstacle_forces(model, scene, p, force, True)
     iterations = 0
     while _max_row_norm(force) > tol and iterations < max_iterations:
         iterations += 1
@@ -617,7 +617,7 @@ def _solve_positions(
             _along(p, step, alpha, p_new)
             _along(f_links, a_step, -alpha, f_links_new)
             _copy(force_new, f_links_new)
-            phi_new, acting_new = _add_obstacle_forces(model, scene, p_new, force_new)
+            phi_new, acting_new = _add_obstacle_forces(model, scene, p_new, force_new, True)
             # ΔΦ of the quadratic link part in closed form: no cancellation between large Φ.
             change = -alpha * step_links + 0.5 * alpha * alpha * curvature + (phi_new - phi)
             if change <= _ARMIJO * alpha * slope:
@@ -637,7 +637,7 @@ def _solve_positions(
     # The force was updated incrementally; recompute it afresh for the convergence test.
     _band_times(a, reach, p, force)
     _subtract_from(rhs, force)
-    _, acting = _add_obstacle_forces(model, scene, p, force)
+    _, acting = _add_obstacle_forces(model, scene, p, force, False)
     _copy(force_out, force)
     if _max_row_norm(force) > tol:
         return iterations, False
@@ -665,13 +665,12 @@ def _norms(x: Array) -> tuple[float, float]:
 
 
 @_jit
-def _rotation_work(links: LinkModel, work: SolveWork) -> SolveWork:
+def _rotation_work(work: SolveWork, reach: int) -> SolveWork:
     """``work`` with its block matrix and factor as the rotation phase's, of the links' own
-    reach: the bending terms widen only the position system (to 2), and the rotations keep the
-    written-out tridiagonal block LU (:func:`.band.block_lu_factor_tridiagonal`). Views of the
-    first entries of the same arrays, which the position phase then overwrites."""
+    ``reach``: the bending terms widen only the position system (to 2), and the rotations keep
+    the written-out tridiagonal block LU (:func:`.band.block_lu_factor_tridiagonal`). Views of
+    the first entries of the same arrays, which the position phase then overwrites."""
     n = work.blocks.shape[0]
-    reach = link_reach_of(links.row_ptr, links.row_link, links.source, n)
     if work.blocks.shape[1] == 2 * reach + 1:
         return work
     blocks = work.blocks.reshape(-1)[: n * (2 * reach + 1) * 9].reshape((n, 2 * reach + 1, 3, 3))
@@ -702,7 +701,8 @@ def _solve(
     scratch = SolveWork(*work)
     p, q = p0.copy(), q0.copy()
     n = p.shape[0]
-    reach = solve_reach(links.row_ptr, links.row_link, links.source, links.k_bend)
+    link_reach = link_reach_of(links.row_ptr, links.row_source)
+    reach = solve_reach(link_reach, links.k_bend, n)
     if not fits(scratch, n, reach, links.source.shape[0]):
         raise ValueError("the solve's working arrays do not fit its samples and links")
     out = Wrench(F=np.empty((n, 3)), tau=np.empty((n, 3)))
@@ -710,7 +710,7 @@ def _solve(
     # and the forces are the links' (linear in p for that q) plus the obstacles', so these are
     # the forces the RK4 step would evaluate there, to rounding (a force evaluation less).
     rot_iterations, rot_ok = _solve_rotations(
-        links, arrays.slots, q, max_iterations, tol, _rotation_work(links, scratch), out.tau
+        links, arrays.slots, q, max_iterations, tol, _rotation_work(scratch, link_reach), out.tau
     )
     pos_iterations, pos_ok = _solve_positions(
         links, arrays, p, q, reach, max_iterations, tol, scratch, out.F
@@ -757,8 +757,7 @@ def solve(
     plain :class:`SceneArrays` tuple, as :meth:`.fast.FastKernel.scene` makes it), in the
     working arrays ``work`` (:meth:`.fast.FastKernel.solve_work`; None: new ones)."""
     if work is None:
-        reach = solve_reach(model.row_ptr, model.row_link, model.source, model.k_bend)
-        work = SolveWork.empty(p.shape[0], int(reach), model.source.size)
+        work = SolveWork.for_links(model.row_ptr, model.row_source, model.k_bend)
     p_rest, q_rest, F, tau, phases, norms = _solve(
         tuple(model),
         scene,
@@ -773,7 +772,7 @@ def solve(
 
 def link_reach(model: LinkModel) -> int:
     """How many samples along the chain the furthest link between particles reaches (≥ 1)."""
-    return int(link_reach_of(model.row_ptr, model.row_link, model.source, model.row_ptr.size - 1))
+    return int(link_reach_of(model.row_ptr, model.row_source))
 
 
 @functools.cache

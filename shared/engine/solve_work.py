@@ -51,6 +51,16 @@ class SolveWork(NamedTuple):
     link_terms: Array  # (12, L): each link's torque and Jacobian terms, row order
 
     @classmethod
+    def for_links(
+        cls, row_ptr: NDArray[np.intp], row_source: NDArray[np.intp], k_bend: float
+    ) -> SolveWork:
+        """The arrays a solve of these links needs (receiver i's links are rows ``row_ptr[i]``
+        to ``row_ptr[i + 1]``, ``row_source`` their sources in row order)."""
+        n = row_ptr.size - 1
+        reach = int(solve_reach(int(link_reach_of(row_ptr, row_source)), k_bend, n))
+        return cls.empty(n, reach, row_source.size)
+
+    @classmethod
     def empty(cls, n: int, reach: int, links: int) -> SolveWork:
         """Arrays for ``n`` samples, ``links`` links and half-bandwidth ``reach`` ≥ 1, their
         pages touched (zeros): the page faults are taken here, not by the first solve."""
@@ -86,27 +96,23 @@ def fits(work: SolveWork, n: int, reach: int, links: int) -> bool:
 
 
 @_jit
-def link_reach_of(row_ptr: NDArray[np.intp], row_link: NDArray[np.intp],
-                  source: NDArray[np.intp], n: int) -> int:  # fmt: skip
-    """How many samples along the chain the furthest link between particles reaches (≥ 1): the
-    block half-bandwidth of the Newton systems. The links of receiver i are
-    ``row_link[row_ptr[i]:row_ptr[i + 1]]``; a source ≥ n is a reference's slot."""
+def link_reach_of(row_ptr: NDArray[np.intp], row_source: NDArray[np.intp]) -> int:
+    """How many samples along the chain the furthest link between particles reaches (≥ 1).
+    Receiver i's links are rows ``row_ptr[i]`` to ``row_ptr[i + 1]``, ``row_source`` their
+    sources in row order; a source ≥ n is a reference's slot."""
+    n = row_ptr.shape[0] - 1
     reach = 1
     for i in range(n):
         for jj in range(row_ptr[i], row_ptr[i + 1]):
-            j = source[row_link[jj]]
+            j = row_source[jj]
             if j < n:
                 reach = max(reach, abs(j - i))
     return reach
 
 
 @_jit
-def solve_reach(row_ptr: NDArray[np.intp], row_link: NDArray[np.intp],
-                source: NDArray[np.intp], k_bend: float) -> int:  # fmt: skip
-    """The block half-bandwidth of the solve's Newton systems: the links' reach
-    (:func:`link_reach_of`), at least 2 with bending terms, which couple sample i with i ± 2."""
-    n = row_ptr.shape[0] - 1
-    reach = link_reach_of(row_ptr, row_link, source, n)
-    if k_bend != 0.0 and n >= 3:
-        reach = max(reach, 2)
-    return reach
+def solve_reach(link_reach: int, k_bend: float, n: int) -> int:
+    """The block half-bandwidth of the solve's position system for ``n`` samples: the links'
+    reach (:func:`link_reach_of`; the rotation system's), at least 2 with bending terms, which
+    couple sample i with i ± 2."""
+    return max(link_reach, 2) if k_bend != 0.0 and n >= 3 else link_reach

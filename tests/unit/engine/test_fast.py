@@ -231,8 +231,8 @@ def test_the_written_out_atan_is_numpys_to_two_ulp() -> None:
 
 
 def test_the_rotation_log_is_the_references_on_both_sides_of_the_series() -> None:
-    # log(q) / |v| for small and large angles, branching and branch-free (the link loops): the
-    # same function as pose.quat_log's, to rounding; at rest (v = 0) 2/w, at a half turn (w = 0)
+    # log(q) / |v| for small and large angles, branch-free (the link loops): the same function
+    # as pose.quat_log's, to rounding; at rest (v = 0) 2/w, at a half turn (w = 0)
     # π/|v|.
     from shared.engine.pose import quat_log
 
@@ -243,8 +243,8 @@ def test_the_rotation_log_is_the_references_on_both_sides_of_the_series() -> Non
     v, w = axis * np.sin(0.5 * angle)[:, None], np.cos(0.5 * angle)
     want = quat_log(np.concatenate((v, w[:, None]), axis=1))
     s2 = np.sum(v * v, axis=1)
-    for scale in (fast._log_scale, fast._log_scale_selected):
-        got = v * np.array([scale(a, b) for a, b in zip(s2, w, strict=True)])[:, None]
-        np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
-        assert scale(0.0, 1.0) == 2.0  # at rest: finite, the series' limit
-        assert abs(scale(1.0, 0.0) - np.pi) <= 4e-16  # a half turn: angle π over |v| = 1
+    scale = fast._log_scale
+    got = v * np.array([scale(a, b) for a, b in zip(s2, w, strict=True)])[:, None]
+    np.testing.assert_allclose(got, want, rtol=1e-14, atol=1e-300)
+    assert scale(0.0, 1.0) == 2.0  # at rest: finite, the series' limit
+    assert abs(scale(1.0, 0.0) - np.pi) <= 4e-16  # a half turn: angle π over |v| = 1
